@@ -1,0 +1,33 @@
+"""Build the project's FMUs into build/ (``python build_fmus.py [--out DIR]``).
+
+Each FMU is built by pythonfmu from its package's adapter, its model
+description completed from the package's variable table, and validated by
+fmpy; the build fails on any validation problem.
+"""
+import argparse
+from pathlib import Path
+
+from fmu_build.package import build_fmu
+from fmu_plant import variables as plant_variables
+
+ROOT = Path(__file__).resolve().parent
+
+#: (FMU file name, pythonfmu script, package shipped in the FMU, variable table)
+FMUS = (
+    ("HypersonicPlant.fmu", ROOT / "fmu_plant" / "plant_fmu.py", ROOT / "fmu_plant", plant_variables.VARIABLES),
+)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "build", help="destination folder (default: build/)")
+    args = parser.parse_args(argv)
+    for name, script, package, variables in FMUS:
+        fmu = build_fmu(script, package, variables, args.out)
+        if fmu.name != name:
+            raise RuntimeError(f"pythonfmu named the FMU {fmu.name}, expected {name}")
+        print(f"built {fmu} (fmpy validate: no problems)")
+
+
+if __name__ == "__main__":
+    main()

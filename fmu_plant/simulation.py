@@ -1,0 +1,109 @@
+"""The plant's state and how it advances over one communication step.
+
+:class:`PlantSimulation` is what one FMU instance wraps, and what a direct
+(FMI-free) loop or a test drives: no global state, picklable, cheap to copy.
+Inputs are held constant over a step (zero-order hold), which is how FMI 2.0
+co-simulation inputs behave when the FMU cannot interpolate them.
+"""
+import math
+
+from .derivatives import output_derivatives
+from .dynamics import STATE_NAMES, forces, rates
+from .errors import EnvelopeError, InvalidInputError, InvalidParameterError
+from .vehicle import VehicleParameters
+
+#: Default largest |alpha| [rad] the model is trusted at: the seed's workspace, 10 deg.
+DEFAULT_ALPHA_LIMIT = math.radians(10.0)
+#: Default largest internal RK4 step [s]: well below the engine's 1/w_n = 0.2 s and
+#: the short-period's 1/0.83 s (error against a 1e-10 solve: see tests).
+DEFAULT_MAX_SUBSTEP = 1e-3
+
+
+def rk4_step(x, u, p, dt):
+    """One classical Runge-Kutta step of length ``dt`` [s] with the input held."""
+    half = 0.5 * dt
+    k1 = rates(x, u, p)
+    k2 = rates([xi + half * ki for xi, ki in zip(x, k1)], u, p)
+    k3 = rates([xi + half * ki for xi, ki in zip(x, k2)], u, p)
+    k4 = rates([xi + dt * ki for xi, ki in zip(x, k3)], u, p)
+    sixth = dt / 6.0
+    return tuple(xi + sixth * (a + 2.0 * (b + c) + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4))
+
+
+class PlantSimulation:
+    """State of the winged-cone plant and its envelope checks.
+
+    Parameters
+    ----------
+    params : VehicleParameters
+    initial_state : sequence of 7 floats
+        (V ft/s, gamma rad, h ft, alpha rad, q rad/s, beta -, beta_dot 1/s).
+    alpha_limit : float
+        Largest |alpha| [rad] before a step is refused as out of the model's validity.
+    max_substep : float
+        Largest internal integration step [s]; a communication step is cut into
+        equal substeps no longer than this.
+    """
+
+    def __init__(self, params: VehicleParameters, initial_state, alpha_limit=DEFAULT_ALPHA_LIMIT,
+                 max_substep=DEFAULT_MAX_SUBSTEP):
+        params.check()
+        for name, value in (("alpha_limit", alpha_limit), ("max_substep", max_substep)):
+            if not (math.isfinite(value) and value > 0):
+                raise InvalidParameterError(f"{name} = {value!r} must be finite and > 0")
+        self.params = params
+        self.alpha_limit = alpha_limit
+        self.max_substep = max_substep
+        state = tuple(float(v) for v in initial_state)
+        if len(state) != len(STATE_NAMES):
+            raise InvalidParameterError(f"initial state has {len(state)} entries, expected {len(STATE_NAMES)}")
+        try:
+            self._check_envelope(state)
+        except EnvelopeError as error:
+            raise InvalidParameterError(f"initial state: {error}") from None
+        self.state = state
+
+    def _check_envelope(self, x):
+        """Raise :class:`EnvelopeError` naming the first state out of the model's validity."""
+        for name, value in zip(STATE_NAMES, x):
+            if not math.isfinite(value):
+                raise EnvelopeError(f"state {name} = {value!r} is not finite")
+        V, _, h, alpha = x[:4]
+        if V <= 0.0:
+            raise EnvelopeError(f"V = {V!r} ft/s must be > 0")
+        if h < 0.0:
+            raise EnvelopeError(f"h = {h!r} ft is below ground (h >= 0)")
+        if abs(alpha) > self.alpha_limit:
+            raise EnvelopeError(f"alpha = {alpha!r} rad is beyond the limit |alpha| <= {self.alpha_limit!r} rad")
+
+    def step(self, inputs, dt):
+        """Advance by ``dt`` [s] with ``inputs`` = (beta_c, delta_e) held.
+
+        On an invalid input or a state leaving the envelope the step is refused
+        and the state stays where it was (the caller loses nothing).
+        """
+        for name, value in zip(("beta_c", "delta_e"), inputs):
+            if not math.isfinite(value):
+                raise InvalidInputError(f"input {name} = {value!r} is not finite")
+        if not (math.isfinite(dt) and dt > 0):
+            raise InvalidInputError(f"step size = {dt!r} s must be finite and > 0")
+        substeps = math.ceil(dt / self.max_substep - 1e-9)
+        h = dt / substeps
+        x = self.state
+        for _ in range(substeps):
+            x = rk4_step(x, inputs, self.params, h)
+        self._check_envelope(x)
+        self.state = x
+
+    def output_derivatives(self):
+        """(V', V'', h', h'', h''') at the current state; see :mod:`fmu_plant.derivatives`."""
+        return output_derivatives(self.state, self.params)
+
+    def flight_condition(self):
+        """(Mach -, dynamic pressure lbf/ft^2, lift lbf, drag lbf, thrust lbf) at the current state.
+
+        None of these depend on the inputs except through the state (the elevator
+        enters only the pitching moment, which is not reported).
+        """
+        lift, drag, thrust, _, mach, qbar = forces(self.state, (0.0, 0.0), self.params)
+        return mach, qbar, lift, drag, thrust
