@@ -9,10 +9,14 @@ Status mapping (pythonfmu): a step refused by the core returns False, which the
 FMU reports as fmi2Discard after logging the reason at error level; invalid
 parameters raise at initialization, which pythonfmu reports as fmi2Fatal with
 the reason in the log (pythonfmu cannot return fmi2Error from Python).
+pythonfmu forwards log messages to the host only while debug logging is on,
+so every reason is also written to standard error, where a user sees it
+whatever the host's logging settings.
 """
+import sys
 from dataclasses import fields
 
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
 from fmu_plant.aerodynamics import COEFFICIENT_SETS
@@ -43,6 +47,8 @@ class HypersonicPlant(Fmi2Slave):
     author = "hypersonic-cosim"
     description = ("Winged-cone generic hypersonic vehicle, longitudinal, with second-order engine "
                    "(Wang & Stengel 2000); outputs V, h and their derivatives up to relative degree - 1")
+    # open loop the vehicle holds its trim; 1 ms is the controller's communication step
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=1e-3)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -93,13 +99,17 @@ class HypersonicPlant(Fmi2Slave):
             try:
                 self._build()
             except PlantError as error:
-                self.log(f"invalid parameters: {error}", Fmi2Status.error)
+                self._report(f"invalid parameters: {error}")
                 raise
             self._refresh_outputs()
 
     def _refresh_outputs(self):
         sim = self._simulation
         self._outputs[:] = (*sim.state, *sim.output_derivatives(), *sim.flight_condition())
+
+    def _report(self, message):
+        self.log(message, Fmi2Status.error)
+        print(f"{self.instance_name}: {message}", file=sys.stderr)
 
     def enter_initialization_mode(self):
         self._ensure_built()
@@ -116,7 +126,7 @@ class HypersonicPlant(Fmi2Slave):
         try:
             self._simulation.step(self._inputs, step_size)
         except PlantError as error:
-            self.log(f"step at t = {current_time!r} s refused: {error}", Fmi2Status.error)
+            self._report(f"step at t = {current_time!r} s refused: {error}")
             return False
         self._refresh_outputs()
         return True

@@ -1,0 +1,69 @@
+"""Test helpers that drive an FMU through fmpy's FMI 2.0 API and collect its log."""
+import shutil
+from ctypes import byref
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+from fmpy.logging import addLoggerProxy
+from fmpy import calloc, free
+
+STATUS_NAMES = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+
+
+class Slave:
+    """One instantiated FMU with its log: ``messages`` holds (status name, text)."""
+
+    def __init__(self, fmu_path, instance_name="instance", parameters=None):
+        self.model_description = read_model_description(str(fmu_path))
+        self.vr = {v.name: v.valueReference for v in self.model_description.modelVariables}
+        self.types = {v.name: v.type for v in self.model_description.modelVariables}
+        self.messages = []
+        # the callbacks must outlive the instance: keep them on self
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self._callbacks))
+        self.unzipdir = extract(str(fmu_path))
+        self.fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self.unzipdir,
+                             modelIdentifier=self.model_description.coSimulation.modelIdentifier,
+                             instanceName=instance_name)
+        self.fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self.fmu.setupExperiment(startTime=0.0)
+        self.set(parameters or {})
+
+    def _log(self, component, instance_name, status, category, message):
+        self.messages.append((STATUS_NAMES[status], message.decode("utf-8")))
+
+    def set(self, values):
+        for name, value in values.items():
+            if self.types[name] == "Integer":
+                self.fmu.setInteger([self.vr[name]], [int(value)])
+            else:
+                self.fmu.setReal([self.vr[name]], [float(value)])
+
+    def get(self, names):
+        return self.fmu.getReal([self.vr[n] for n in names])
+
+    def initialize(self):
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def log_text(self):
+        return "\n".join(f"[{status}] {text}" for status, text in self.messages)
+
+    def close(self):
+        """Terminate where the FMU allows it, free the instance, remove the unpacked files."""
+        try:
+            self.fmu.terminate()
+        except Exception:  # an instance that failed or was discarded may refuse terminate
+            pass
+        self.fmu.freeInstance()
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
