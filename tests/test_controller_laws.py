@@ -1,0 +1,209 @@
+"""Each constituent of the controller against its equation in the paper (and docs/derivation.md)."""
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from fmu_controller.adaptation import weight_rates
+from fmu_controller.control_law import compensated_gain, control, control_effort, known_model_control
+from fmu_controller.controller import AdaptiveSlidingController
+from fmu_controller.errors import InvalidInputError, InvalidParameterError
+from fmu_controller.network import GaussianBasis
+from fmu_controller.parameters import ControllerParameters
+from fmu_controller.surfaces import known_term, sliding_surface, tracking_errors
+from fmu_controller.switching import HysteresisSign, rho_switch, sliding_unit_vector
+from mimo_plants import CoupledMasses, sinusoid_reference
+
+RNG = np.random.default_rng(11)
+
+
+# -- surfaces (2.2)-(2.5) ---------------------------------------------------------------
+def test_surfaces_match_method_examples():
+    lam = 0.7
+    e = RNG.normal(size=4)  # e, e', e'', e'''
+    yd_top = 1.3
+    # r = 3: S = e'' + 2 l e' + l^2 e,  v = -y_d''' + 2 l e'' + l^2 e'
+    assert sliding_surface(e[:3], lam) == pytest.approx(e[2] + 2 * lam * e[1] + lam**2 * e[0])
+    assert known_term(e[:3], yd_top, lam) == pytest.approx(-yd_top + 2 * lam * e[2] + lam**2 * e[1])
+    # r = 4: S = e''' + 3 l e'' + 3 l^2 e' + l^3 e,  v = -y_d'''' + 3 l e''' + 3 l^2 e'' + l^3 e'
+    assert sliding_surface(e, lam) == pytest.approx(e[3] + 3 * lam * e[2] + 3 * lam**2 * e[1] + lam**3 * e[0])
+    assert known_term(e, yd_top, lam) == pytest.approx(-yd_top + 3 * lam * e[3] + 3 * lam**2 * e[2] + lam**3 * e[1])
+    # r = 1: S = e, v = -y_d'
+    assert sliding_surface(e[:1], lam) == e[0] and known_term(e[:1], yd_top, lam) == -yd_top
+
+
+def test_surface_derivative_is_f_plus_v_plus_B_u():
+    """dS/dt (central differences along a solve) = f + v + B u, eq. (2.5), on an independent plant."""
+    plant, lam = CoupledMasses(), 1.7
+    reference = sinusoid_reference((0.5, 0.4), (1.0, 0.6), 2)
+    u = np.array([0.3, -0.2])
+    path = solve_ivp(lambda t, x: plant.rates(x, u), (0, 3), [0.2, 0.1, -0.1, 0.0], rtol=1e-12, atol=1e-12,
+                     dense_output=True).sol
+
+    def surfaces(t):
+        x, refs = path(t), reference(t)
+        errors = [tracking_errors(y, r) for y, r in zip(plant.outputs(x), refs)]
+        return (np.array([sliding_surface(e, lam) for e in errors]),
+                np.array([known_term(e, r[-1], lam) for e, r in zip(errors, refs)]), x)
+
+    for t in (0.5, 1.5, 2.5):
+        h = 1e-4
+        rate = (surfaces(t + h)[0] - surfaces(t - h)[0]) / (2 * h)
+        _, v, x = surfaces(t)
+        np.testing.assert_allclose(rate, plant.f(x) + v + plant.B(x) @ u, rtol=1e-6, atol=1e-8)
+
+
+# -- hysteresis sign (4.2) ------------------------------------------------------------
+@pytest.mark.parametrize("start, inputs, expected", [
+    (1, [0.0, 0.6, 0.4, 0.0, -0.4, -0.6, -0.4, 0.4, 0.5, 0.51], [1, 1, 1, 1, 1, -1, -1, -1, -1, 1]),
+    (-1, [0.0, 0.49, -0.5, -0.51, 0.5, 0.5000001], [-1, -1, -1, -1, -1, 1]),
+    (1, [-10.0, 10.0, -0.3, 0.3], [-1, 1, 1, 1]),
+])
+def test_hysteresis_sign_over_scripted_sequences(start, inputs, expected):
+    sign = HysteresisSign(delta=1.0, value=start)
+    assert [sign.update(x) for x in inputs] == expected
+
+
+def test_compensated_gain_never_below_half_delta():
+    """|mu^c| >= delta_mu / 2 along any sequence of mu^a, through zero and back."""
+    delta = 0.4
+    sign = HysteresisSign(delta)
+    for mu_a in np.concatenate([np.linspace(1, -1, 2001), np.linspace(-1, 1, 2001), RNG.normal(0, 0.3, 5000)]):
+        assert abs(compensated_gain(mu_a, delta, sign.update(mu_a))) >= delta / 2 - 1e-15
+
+
+def test_hysteresis_peek_does_not_change_memory():
+    sign = HysteresisSign(1.0, 1)
+    assert sign.peek(-2.0) == -1 and sign.value == 1
+
+
+# -- sliding unit vector (4.3) and rho (4.8) ---------------------------------------
+def test_sliding_unit_vector_is_continuous_at_the_boundary_layer():
+    Phi = 0.8
+    direction = np.array([0.6, -0.8])
+    inside = sliding_unit_vector(direction * Phi * (1 - 1e-12), Phi)
+    outside = sliding_unit_vector(direction * Phi * (1 + 1e-12), Phi)
+    np.testing.assert_allclose(inside, outside, atol=1e-11)
+    np.testing.assert_allclose(outside, direction, atol=1e-11)
+    np.testing.assert_allclose(sliding_unit_vector(direction * 0.4, Phi), direction * 0.5)  # S / Phi inside
+    assert np.linalg.norm(sliding_unit_vector(direction * 50, Phi)) == pytest.approx(1.0)
+
+
+def test_rho_regions_and_continuity():
+    b, delta, Delta = 10.0, 1.0, 2.0
+    lower, upper = b - delta - Delta, b - delta  # 7, 9
+    for mu in (0.0, 3.0, -7.0, lower):
+        assert rho_switch(mu, b, delta, Delta) == 1.0
+    for mu in (upper, 9.5, -100.0, 20.0):
+        assert rho_switch(mu, b, delta, Delta) == 0.0
+    assert rho_switch(8.0, b, delta, Delta) == pytest.approx(0.5)
+    assert rho_switch(-8.0, b, delta, Delta) == pytest.approx(0.5)
+    grid = np.linspace(-12, 12, 24001)
+    values = np.array([rho_switch(m, b, delta, Delta) for m in grid])
+    assert np.max(np.abs(np.diff(values))) <= (grid[1] - grid[0]) / Delta + 1e-12  # Lipschitz 1/Delta: continuous
+
+
+# -- adaptive laws (4.6)-(4.7) -------------------------------------------------------
+def test_weights_frozen_inside_the_dead_zone():
+    g_f, g_mu = RNG.uniform(0, 1, 5), RNG.uniform(0, 1, 3)
+    S = np.array([0.3, -0.4])  # ||S|| = 0.5
+    theta_f_rate, theta_mu_rate = weight_rates(S, g_f, g_mu, -2.0, 1.0, (1.0, 2.0), 3.0, 0.5, Phi=0.5)
+    assert not theta_f_rate.any() and not theta_mu_rate.any()
+    theta_f_rate, theta_mu_rate = weight_rates(S, g_f, g_mu, -2.0, 1.0, (1.0, 2.0), 3.0, 0.5, Phi=0.4999)
+    # theta_f,i' = k_f,i S_i g_f: k_f = (1, 2), S = (0.3, -0.4)
+    np.testing.assert_allclose(theta_f_rate, np.outer([0.3, -0.8], g_f))
+    # theta_mu' = k_mu ||S|| (u_bar + rho sigma_mu |u_bar|) g_mu = 3 * 0.5 * (-2 + 0.5 * 2) g_mu
+    np.testing.assert_allclose(theta_mu_rate, 3.0 * 0.5 * (-1.0) * g_mu)
+
+
+def test_advance_leaves_weights_unchanged_inside_dead_zone():
+    params = _two_output_params(Phi=10.0)
+    controller = AdaptiveSlidingController(params)
+    controller.theta_f += 0.1
+    before = controller.get_state()
+    signals = controller.evaluate([np.array([0.1, 0.0]), np.array([0.0, 0.2])],
+                                  [np.zeros(3), np.zeros(3)], np.zeros(4))
+    assert signals.S_norm <= params.Phi
+    controller.advance(signals, 0.01)
+    assert controller.get_state() == before
+
+
+# -- control law (4.4)-(4.5) and the known-model law (2.8)/(2.10) -----------------
+def test_control_law_equals_known_model_law_with_exact_estimates():
+    params = _two_output_params(sigma_v=0.0, sigma_f=0.0, delta_mu=0.0, Phi=0.01)
+    controller = AdaptiveSlidingController(params)
+    plant = CoupledMasses()
+    for _ in range(20):
+        x = RNG.normal(size=4)
+        refs = [RNG.normal(size=3), RNG.normal(size=3)]
+        ours, law_2_8 = controller.known_model_command(plant.outputs(x), refs, plant.f(x), plant.B(x))
+        # (2.10) written out: u = -[S_e^T (f + v) + k_PD ||S||] / mu * S_e
+        _, S, v = controller._surfaces(plant.outputs(x), refs)
+        S_e = S / np.linalg.norm(S)
+        mu = S_e @ plant.B(x) @ S_e
+        law_2_10 = -(S_e @ (plant.f(x) + v) + params.k_pd * np.linalg.norm(S)) / mu * S_e
+        assert np.linalg.norm(S) > params.Phi
+        np.testing.assert_allclose(ours, law_2_10, rtol=1e-12)
+        np.testing.assert_allclose(law_2_8, law_2_10, rtol=1e-12)
+
+
+def test_control_effort_formula():
+    S, f_a, v = np.array([3.0, -4.0]), np.array([1.0, 2.0]), np.array([-0.5, 0.25])
+    mu_c = 2.5
+    expected = -((0.6 * 0.5 - 0.8 * 2.25) + 1.5 * 5 + 0.1 * math.hypot(-0.5, 0.25) + 0.2 * math.sqrt(5)) / mu_c
+    assert control_effort(S, f_a, v, mu_c, k_pd=1.5, sigma_v=0.1, sigma_f=0.2) == pytest.approx(expected)
+    np.testing.assert_allclose(control(expected, S, Phi=1.0), expected * S / 5)
+    assert not known_model_control(np.zeros(2), f_a, v, np.eye(2), 1.0).any()
+
+
+def test_gaussian_basis_is_the_seeds_form():
+    basis = GaussianBasis(nodes=(3, 2), width=0.7, centre=(10.0, -1.0), scale=(2.0, 0.5))
+    assert basis.size == 6
+    x = np.array([11.0, -1.2])
+    z = np.array([0.5, -0.4])
+    expected = [math.exp(-math.pi * 0.49 * ((z[0] - a) ** 2 + (z[1] - c) ** 2)) for a in (-1, 0, 1) for c in (-1, 1)]
+    np.testing.assert_allclose(basis(x), expected, rtol=1e-14)
+
+
+# -- parameters and inputs -----------------------------------------------------------
+def _two_output_params(**changes):
+    values = dict(relative_degrees=(2, 2), bandwidths=(2.0, 2.0), k_pd=2.0, sigma_v=0.2, sigma_f=0.2, sigma_mu=2.0,
+                  delta_mu=0.05, Delta=0.05, b=0.4, eps_mu=0.05, Phi=0.05, k_f=(20.0, 20.0), k_mu=0.5,
+                  mu_initial=0.8, f_nodes=(3, 1, 3, 1), f_width=0.5, mu_nodes=(1, 1, 1, 1), mu_width=0.5,
+                  network_centre=(0.0,) * 4, network_scale=(1.0, 2.0, 1.0, 2.0))
+    values.update(changes)
+    return ControllerParameters(**values)
+
+
+@pytest.mark.parametrize("changes, reason", [
+    (dict(k_pd=0.0), "k_pd = 0.0 must be > 0"),
+    (dict(Phi=-1.0), "Phi = -1.0 must be > 0"),
+    (dict(sigma_v=-0.1), "sigma_v = -0.1 must be >= 0"),
+    (dict(b=0.14), "b = 0.14 must exceed 2 delta_mu + Delta = 0.15"),
+    (dict(eps_mu=0.16), "SAER = (delta_mu + eps_mu) / b = 0.525 must be < 1/2"),
+    (dict(k_f=(1.0,)), "k_f = (1.0,) must hold 2 values > 0"),
+    (dict(f_nodes=(3, 1, 0, 1)), "f_nodes = (3, 1, 0, 1) must be integers >= 1"),
+    (dict(network_scale=(1.0, 0.0, 1.0, 1.0)), "network_scale = (1.0, 0.0, 1.0, 1.0) must be > 0"),
+    (dict(mu_width=math.nan), "mu_width = nan is not finite"),
+    (dict(hysteresis_initial=0), "hysteresis_initial = 0 must be +1 or -1"),
+])
+def test_invalid_parameters_are_refused_with_reason(changes, reason):
+    with pytest.raises(InvalidParameterError) as error:
+        _two_output_params(**changes).check()
+    assert str(error.value) == reason
+
+
+def test_default_parameters_are_admissible():
+    params = ControllerParameters().check()
+    assert params.saer < 1 / 3  # keeps sigma's below one (Remark 2)
+
+
+@pytest.mark.parametrize("where", ["y", "y_d", "network_input"])
+def test_non_finite_inputs_are_refused_naming_the_input(where):
+    controller = AdaptiveSlidingController(_two_output_params())
+    outputs, refs, z = [np.zeros(2), np.zeros(2)], [np.zeros(3), np.zeros(3)], np.zeros(4)
+    {"y": outputs[1], "y_d": refs[1], "network_input": z}[where][1] = math.nan
+    name = {"y": r"y2\[1\]", "y_d": r"y_d2\[1\]", "network_input": r"network_input\[1\]"}[where]
+    with pytest.raises(InvalidInputError, match=rf"input {name} = nan is not finite"):
+        controller.evaluate(outputs, refs, z)
