@@ -8,6 +8,7 @@ import argparse
 from pathlib import Path
 
 from fmu_build.package import build_fmu
+from fmu_controller import variables as controller_variables
 from fmu_plant import variables as plant_variables
 
 ROOT = Path(__file__).resolve().parent
@@ -15,6 +16,8 @@ ROOT = Path(__file__).resolve().parent
 #: (FMU file name, pythonfmu script, package shipped in the FMU, variable table)
 FMUS = (
     ("HypersonicPlant.fmu", ROOT / "fmu_plant" / "plant_fmu.py", ROOT / "fmu_plant", plant_variables.VARIABLES),
+    ("AdaptiveSlidingController.fmu", ROOT / "fmu_controller" / "controller_fmu.py", ROOT / "fmu_controller",
+     controller_variables.VARIABLES),
 )
 
 

@@ -23,6 +23,8 @@ CATALOGUE = {
     "1": Unit({}),
     "s": Unit({"s": 1}),
     "1/s": Unit({"s": -1}),
+    "1/s2": Unit({"s": -2}),
+    "1/s3": Unit({"s": -3}),
     "ft": Unit({"m": 1}, FOOT),
     "ft2": Unit({"m": 2}, FOOT**2),
     "ft/s": Unit({"m": 1, "s": -1}, FOOT),

@@ -10,10 +10,12 @@ the rho sigma_mu |u_bar| term is active only near mu^a = 0 and raises mu^a.
 """
 import numpy as np
 
+from .reductions import norm
+
 
 def weight_rates(S, g_f, g_mu, u_bar, rho, k_f, k_mu, sigma_mu, Phi):
     """(theta_f', theta_mu'): shapes (m, N_f) and (N_mu,); zero inside the dead zone."""
-    S_norm = float(np.sqrt(S @ S))
+    S_norm = norm(S)
     if S_norm <= Phi:
         return np.zeros((len(S), len(g_f))), np.zeros(len(g_mu))
     theta_f_rate = (np.asarray(k_f) * S)[:, None] * g_f[None, :]

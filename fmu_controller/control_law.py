@@ -10,6 +10,8 @@ sigma_f ||f^a|| S_1, and the estimators f^a, mu^a.
 """
 import numpy as np
 
+from .reductions import dot, norm, quadratic_form
+
 from .switching import sliding_direction, sliding_unit_vector
 
 
@@ -20,9 +22,8 @@ def compensated_gain(mu_a, delta_mu, sign):
 
 def control_effort(S, f_a, v, mu_c, k_pd, sigma_v, sigma_f):
     """u_bar of (4.5) for surfaces ``S``, estimate ``f_a``, known term ``v`` and gain ``mu_c``."""
-    S_norm = float(np.sqrt(S @ S))
-    numerator = (sliding_direction(S) @ (f_a + v) + k_pd * S_norm
-                 + sigma_v * float(np.sqrt(v @ v)) + sigma_f * float(np.sqrt(f_a @ f_a)))
+    S_norm = norm(S)
+    numerator = (dot(sliding_direction(S), f_a + v) + k_pd * S_norm + sigma_v * norm(v) + sigma_f * norm(f_a))
     return -numerator / mu_c
 
 
@@ -36,7 +37,7 @@ def known_model_control(S, f, v, B, k_pd):
 
     It needs S^T B S != 0; Assumption 1 gives S^T B S = mu ||S||^2 >= b ||S||^2. At S = 0 it is 0.
     """
-    quadratic = float(S @ B @ S)
+    quadratic = quadratic_form(S, B)
     if quadratic == 0.0:
         return np.zeros_like(S)
-    return -(S @ (f + v) + k_pd * float(S @ S)) / quadratic * S
+    return -(dot(S, f + v) + k_pd * dot(S, S)) / quadratic * S

@@ -20,6 +20,7 @@ from .control_law import compensated_gain, control, control_effort, known_model_
 from .errors import InvalidInputError
 from .network import GaussianBasis
 from .parameters import ControllerParameters
+from .reductions import dot, matvec, norm, quadratic_form
 from .surfaces import known_term, sliding_surface, tracking_errors
 from .switching import HysteresisSign, rho_switch, sliding_direction
 
@@ -84,7 +85,7 @@ class AdaptiveSlidingController:
         return control_effort(S, f_a, v, mu_c, p.k_pd, p.sigma_v, p.sigma_f), mu_c
 
     def _estimates(self, theta_f, theta_mu, g_f, g_mu):
-        return theta_f @ g_f, self.params.mu_initial + float(theta_mu @ g_mu)
+        return matvec(theta_f, g_f), self.params.mu_initial + dot(theta_mu, g_mu)
 
     def evaluate(self, outputs, references, network_input):
         """The command and diagnostics at these inputs; the state is not changed."""
@@ -96,7 +97,7 @@ class AdaptiveSlidingController:
         sign = self.hysteresis.peek(mu_a)
         u_bar, mu_c = self._effort(S, v, f_a, mu_a, sign)
         rho = rho_switch(mu_a, p.b, p.delta_mu, p.Delta)
-        return Signals(control(u_bar, S, p.Phi), S, float(np.sqrt(S @ S)), v, errors, f_a, mu_a, mu_c, sign,
+        return Signals(control(u_bar, S, p.Phi), S, norm(S), v, errors, f_a, mu_a, mu_c, sign,
                        u_bar, rho, g_f, g_mu)
 
     def known_model_command(self, outputs, references, f, B):
@@ -107,7 +108,7 @@ class AdaptiveSlidingController:
         """
         _, S, v = self._surfaces(outputs, references)
         S_e = sliding_direction(S)
-        mu = float(S_e @ B @ S_e)
+        mu = quadratic_form(S_e, B)
         sign = self.hysteresis.peek(mu)
         u_bar, _ = self._effort(S, v, np.asarray(f, dtype=float), mu, sign)
         return control(u_bar, S, self.params.Phi), known_model_control(S, np.asarray(f), v, np.asarray(B),

@@ -19,6 +19,8 @@ import itertools
 
 import numpy as np
 
+from .reductions import matvec
+
 
 class GaussianBasis:
     """The fixed part of a one-hidden-layer Gaussian network: centres, width, normalisation.
@@ -53,4 +55,4 @@ class GaussianBasis:
     def __call__(self, x):
         """g(x), shape (N,), each in (0, 1]."""
         d = self.centres - self.normalise(x)
-        return np.exp(-self._gain * np.einsum("ij,ij->i", d, d))
+        return np.exp(-self._gain * matvec(d, d))

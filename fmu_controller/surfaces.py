@@ -12,6 +12,8 @@ from math import comb
 
 import numpy as np
 
+from .reductions import dot
+
 
 def tracking_errors(measured, reference):
     """e, e', ..., e^(r-1) of one output: ``measured`` holds y..y^(r-1), ``reference`` y_d..y_d^(r)."""
@@ -28,11 +30,11 @@ def sliding_surface(errors, lam):
     """S = (d/dt + lambda)^(r-1) e, from ``errors`` = (e, e', ..., e^(r-1))."""
     r = len(errors)
     # errors[r-1-k] is e^(r-1-k)
-    return float(surface_weights(r, lam) @ errors[::-1])
+    return dot(surface_weights(r, lam), errors[::-1])
 
 
 def known_term(errors, reference_top, lam):
     """v = -y_d^(r) + sum_{k=1}^{r-1} C(r-1, k) lambda^k e^(r-k) (the part of dS/dt the controller knows)."""
     r = len(errors)
     weights = surface_weights(r, lam)[1:]  # k = 1..r-1 multiply e^(r-k) = errors[r-k]
-    return float(-reference_top + weights @ errors[:0:-1])
+    return -reference_top + dot(weights, errors[:0:-1])

@@ -1,6 +1,8 @@
 """The switching constituents: hysteresis sign (4.2), sliding unit vector (4.3), rho switch (4.8)."""
 import numpy as np
 
+from .reductions import norm
+
 
 class HysteresisSign:
     """sgn_h(x) of eq. (4.2): +1 above delta/2, -1 below -delta/2, its previous value in between.
@@ -32,14 +34,14 @@ class HysteresisSign:
 
 def sliding_unit_vector(S, Phi):
     """S_1 = S/||S|| outside the boundary layer ||S|| > Phi, S/Phi inside (continuous at Phi)."""
-    norm = float(np.sqrt(S @ S))
-    return S / norm if norm > Phi else S / Phi
+    size = norm(S)
+    return S / size if size > Phi else S / Phi
 
 
 def sliding_direction(S):
     """S_e = S/||S||, and the zero vector at S = 0 (where the control it multiplies vanishes)."""
-    norm = float(np.sqrt(S @ S))
-    return S / norm if norm > 0.0 else np.zeros_like(S)
+    size = norm(S)
+    return S / size if size > 0.0 else np.zeros_like(S)
 
 
 def rho_switch(mu_a, b, delta_mu, Delta):

@@ -87,6 +87,7 @@ class PlantSimulation:
                 raise InvalidInputError(f"input {name} = {value!r} is not finite")
         if not (math.isfinite(dt) and dt > 0):
             raise InvalidInputError(f"step size = {dt!r} s must be finite and > 0")
+        inputs = (float(inputs[0]), float(inputs[1]))  # plain floats: numpy scalars are slow here
         substeps = math.ceil(dt / self.max_substep - 1e-9)
         h = dt / substeps
         x = self.state

@@ -1,0 +1,66 @@
+"""The closed loop over the plant, controller and reference cores, stepped like the co-simulation.
+
+At each communication point t_k = k h: the controller reads y(t_k) and
+y_d(t_k), its command u(t_k) drives the plant over [t_k, t_k+1] (held), and the
+controller's weights are integrated over the same step: the Gauss-Seidel
+order of the master, with no extra delay.
+
+``mode``: ``"adaptive"`` (the paper's controller), ``"frozen"`` (no adaptation:
+weights stay at their initial values) or ``"known"`` (estimators off: f and B
+of the plant core handed to the law, the known-model baseline).
+"""
+import numpy as np
+
+from fmu_controller.controller import AdaptiveSlidingController
+from fmu_plant.derivatives import input_output_form
+from fmu_plant.simulation import PlantSimulation
+from fmu_plant.trim import trim
+from fmu_reference.commands import PrefilteredStep, SinusoidCommand
+
+#: Columns of the result: plant state, references, commands and controller diagnostics.
+COLUMNS = ("time", "V", "gamma", "h", "alpha", "q", "beta", "beta_dot", "V_d", "h_d",
+           "beta_c", "delta_e", "S_norm", "mu_a", "f_a_V", "f_a_h", "rho", "sgn_h")
+
+
+def references(scenario, V_0):
+    """(velocity command up to V_d''', altitude command up to h_d'''')."""
+    velocity = PrefilteredStep(V_0, scenario.velocity_step, scenario.velocity_step_time,
+                               scenario.prefilter_bandwidth, scenario.prefilter_order, order=3)
+    altitude = SinusoidCommand(scenario.trim_altitude, scenario.altitude_amplitude, scenario.altitude_frequency,
+                               order=4)
+    return velocity, altitude
+
+
+def controller_inputs(plant, t, velocity, altitude):
+    """What the controller reads at time t: (measured derivatives, commanded derivatives, network input)."""
+    x = plant.state
+    V_1, V_2, h_1, h_2, h_3 = plant.output_derivatives()
+    return ([x[0], V_1, V_2], [x[2], h_1, h_2, h_3]), (velocity.derivatives(t), altitude.derivatives(t)), x
+
+
+def run(scenario, mode="adaptive"):
+    """Run ``scenario``; returns {column: array} sampled at every communication point."""
+    if mode not in ("adaptive", "frozen", "known"):
+        raise ValueError(f"mode {mode!r} is not adaptive, frozen or known")
+    point = trim(scenario.vehicle, scenario.trim_mach, scenario.trim_altitude)
+    plant = PlantSimulation(scenario.vehicle, point.state)
+    controller = AdaptiveSlidingController(scenario.controller)
+    velocity, altitude = references(scenario, point.state[0])
+    steps = round(scenario.duration / scenario.step)
+    rows = np.empty((steps + 1, len(COLUMNS)))
+    for k in range(steps + 1):
+        t = k * scenario.step  # time from the step count
+        measured, commanded, x = controller_inputs(plant, t, velocity, altitude)
+        signals = controller.evaluate(measured, commanded, x)
+        u = signals.u
+        if mode == "known":
+            f, B = input_output_form(x, scenario.vehicle)
+            u = controller.known_model_command(measured, commanded, f, B)[0]
+        rows[k] = (t, *x, commanded[0][0], commanded[1][0], *u, signals.S_norm, signals.mu_a, *signals.f_a,
+                   signals.rho, signals.sign)
+        if k == steps:
+            break
+        plant.step(tuple(u), scenario.step)
+        if mode == "adaptive":
+            controller.advance(signals, scenario.step)
+    return dict(zip(COLUMNS, rows.T))

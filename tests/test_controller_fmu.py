@@ -1,0 +1,202 @@
+"""The controller FMU through fmpy: model description, closed loop against the core, fmpy CLI, state, bad input."""
+import csv
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+from closed_loop.direct import controller_inputs, references
+from closed_loop.scenario import Scenario
+from fmi_support import Slave
+from fmu_controller.controller import AdaptiveSlidingController
+from fmu_controller.variables import ALL_INPUTS, INPUTS, OUTPUTS, VARIABLES
+from fmu_plant.simulation import PlantSimulation
+from fmu_plant.trim import trim
+
+INPUT_NAMES = [v.name for v in INPUTS]
+OUTPUT_NAMES = [v.name for v in OUTPUTS]
+STEP = 1e-3
+
+
+def _flat_inputs(measured, commanded, x):
+    """The FMU's inputs, in the table's order, from the core's grouped inputs."""
+    values = dict(zip(("V_d", "V_d_dot", "V_d_ddot", "V_d_dddot"), commanded[0]))
+    values.update(zip(("h_d", "h_d_dot", "h_d_ddot", "h_d_dddot", "h_d_ddddot"), commanded[1]))
+    values.update(zip(("V", "V_dot", "V_ddot"), measured[0]))
+    values.update(zip(("h", "h_dot", "h_ddot", "h_dddot"), measured[1]))
+    values.update(zip(("gamma", "alpha", "q", "beta", "beta_dot"), (x[1], x[3], x[4], x[5], x[6])))
+    return [values[n] for n in INPUT_NAMES]
+
+
+def _core_outputs(s):
+    return [*s.u, s.errors[0][0], s.errors[1][0], *s.S, s.S_norm, *s.v, *s.f_a, s.mu_a, s.mu_c, float(s.sign),
+            s.rho, s.u_bar]
+
+
+def _loop_parts(scenario):
+    point = trim(scenario.vehicle, scenario.trim_mach, scenario.trim_altitude)
+    return PlantSimulation(scenario.vehicle, point.state), references(scenario, point.state[0])
+
+
+def test_fmpy_validate_reports_no_problems(built_fmus):
+    assert validate_fmu(str(built_fmus["AdaptiveSlidingController.fmu"])) == []
+
+
+def test_model_description_declares_units_and_feedthrough(built_fmus):
+    md = read_model_description(str(built_fmus["AdaptiveSlidingController.fmu"]))
+    assert md.coSimulation.needsExecutionTool is False
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    units = {u.name for u in md.unitDefinitions}
+    assert all(v.description for v in md.modelVariables)
+    assert all(v.unit in units for v in md.modelVariables if v.type == "Real")
+    assert {v.name for v in md.modelVariables} == {v.name for v in VARIABLES}
+    by_name = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    # the commands depend on every input within a step; a tracking error only on its own pair
+    assert by_name["beta_c"] == by_name["delta_e"] == set(ALL_INPUTS)
+    assert by_name["e_V"] == {"V", "V_d"} and by_name["e_h"] == {"h", "h_d"}
+    assert by_name["mu_a"] == {"V", "gamma", "h", "alpha", "q", "beta", "beta_dot"}
+    assert {u.variable.name for u in md.initialUnknowns} == set(OUTPUT_NAMES)
+
+
+def test_fmu_in_closed_loop_equals_core(built_fmus):
+    """Plant core + controller FMU against plant core + controller core: identical to the bit over 3 s."""
+    scenario = Scenario()
+    plants, core = [], AdaptiveSlidingController(scenario.controller)
+    with Slave(built_fmus["AdaptiveSlidingController.fmu"]) as fmu:
+        plant_a, (velocity, altitude) = _loop_parts(scenario)
+        plant_b, _ = _loop_parts(scenario)
+        fmu.set(dict(zip(INPUT_NAMES, _flat_inputs(*controller_inputs(plant_a, 0.0, velocity, altitude)))))
+        fmu.initialize()
+        for k in range(3000):
+            t = k * STEP
+            fmu.set(dict(zip(INPUT_NAMES, _flat_inputs(*controller_inputs(plant_a, t, velocity, altitude)))))
+            ours = fmu.get(OUTPUT_NAMES)  # the outputs after setting inputs at t_k: u(t_k), no delay
+            signals = core.evaluate(*controller_inputs(plant_b, t, velocity, altitude))
+            assert ours == _core_outputs(signals), t
+            plant_a.step(tuple(ours[:2]), STEP)
+            plant_b.step(tuple(signals.u), STEP)
+            fmu.fmu.doStep(t, STEP)
+            core.advance(signals, STEP)
+        plants = (plant_a.state, plant_b.state)
+    assert plants[0] == plants[1]
+    assert core.theta_f.any()  # the weights did adapt on the way
+
+
+def _record_inputs(scenario, steps):
+    """Controller inputs at t_k along the direct adaptive loop (the FMU's input CSV)."""
+    plant, (velocity, altitude) = _loop_parts(scenario)
+    core = AdaptiveSlidingController(scenario.controller)
+    rows = []
+    for k in range(steps + 1):
+        t = k * STEP
+        grouped = controller_inputs(plant, t, velocity, altitude)
+        rows.append([t, *_flat_inputs(*grouped)])
+        signals = core.evaluate(*grouped)
+        plant.step(tuple(signals.u), STEP)
+        core.advance(signals, STEP)
+    return rows
+
+
+def test_fmpy_command_line_with_input_csv_equals_core(built_fmus, tmp_path):
+    """The documented command: fmpy simulate ... --input-file ... --output-interval 0.001, in a subprocess.
+
+    fmpy applies the inputs of t_k, steps by t_k+1 - t_k, and records at t_k+1 before
+    applying the next inputs: its row k+1 is the core's evaluation of inputs(t_k) with
+    the weights after the step.
+    """
+    scenario, steps = Scenario(), 1500
+    rows = _record_inputs(scenario, steps)
+    inputs = tmp_path / "controller_inputs.csv"
+    with inputs.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["time", *INPUT_NAMES])
+        writer.writerows([[repr(float(v)) for v in row] for row in rows])
+    out = tmp_path / "controller_outputs.csv"
+    fmpy = Path(sys.executable).with_name("fmpy")
+    command = [str(fmpy), "simulate", str(built_fmus["AdaptiveSlidingController.fmu"]), "--input-file", str(inputs),
+               "--stop-time", repr(steps * STEP), "--output-interval", repr(STEP), "--output-file", str(out)]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    with out.open() as handle:
+        recorded = list(csv.DictReader(handle))
+    assert len(recorded) == steps + 1
+    core = AdaptiveSlidingController(scenario.controller)
+
+    def grouped(row):
+        values = dict(zip(INPUT_NAMES, row[1:]))
+        pick = lambda names: [values[n] for n in names]  # noqa: E731
+        return ([pick(("V", "V_dot", "V_ddot")), pick(("h", "h_dot", "h_ddot", "h_dddot"))],
+                [pick(("V_d", "V_d_dot", "V_d_ddot", "V_d_dddot")), pick(("h_d", "h_d_dot", "h_d_ddot",
+                                                                          "h_d_dddot", "h_d_ddddot"))],
+                pick(("V", "gamma", "h", "alpha", "q", "beta", "beta_dot")))
+
+    expected = [_core_outputs(core.evaluate(*grouped(rows[0])))]
+    for k, row in enumerate(rows[:-1]):
+        signals = core.evaluate(*grouped(row))
+        core.advance(signals, (k + 1) * STEP - k * STEP)  # fmpy's step: the difference of its time grid
+        expected.append(_core_outputs(core.evaluate(*grouped(row))))
+    got = np.array([[float(r[n]) for n in OUTPUT_NAMES] for r in recorded])
+    np.testing.assert_array_equal(got, np.array(expected))
+
+
+def test_fmu_state_restore_is_bit_identical(built_fmus):
+    scenario = Scenario()
+    plant, (velocity, altitude) = _loop_parts(scenario)
+    inputs = [_flat_inputs(*controller_inputs(plant, k * STEP, velocity, altitude)) for k in range(1)]
+    with Slave(built_fmus["AdaptiveSlidingController.fmu"]) as fmu:
+        fmu.set(dict(zip(INPUT_NAMES, inputs[0])))
+        fmu.initialize()
+        for k in range(50):
+            fmu.fmu.doStep(k * STEP, STEP)
+        saved = fmu.fmu.getFMUstate()
+        serialized = fmu.fmu.serializeFMUstate(saved)
+
+        def run_on():
+            fmu.set({"h_d": 110_020.0, "V_d": 15_100.0})
+            for k in range(50, 100):
+                fmu.fmu.doStep(k * STEP, STEP)
+            return fmu.get(OUTPUT_NAMES)
+
+        first = run_on()
+        fmu.fmu.setFMUstate(saved)
+        second = run_on()
+        fmu.fmu.setFMUstate(fmu.fmu.deSerializeFMUstate(serialized))
+        third = run_on()
+        fmu.fmu.freeFMUstate(saved)
+    assert first == second == third
+    assert first[OUTPUT_NAMES.index("f_a_V")] != 0.0  # the weights are part of the restored state
+
+
+@pytest.mark.parametrize("name", ["h_dddot", "beta", "V_d_dddot"])
+def test_non_finite_input_is_discarded_naming_the_input(built_fmus, name):
+    with Slave(built_fmus["AdaptiveSlidingController.fmu"]) as fmu:
+        fmu.initialize()
+        before = fmu.get(OUTPUT_NAMES)
+        fmu.set({name: math.nan})
+        assert fmu.get(OUTPUT_NAMES) == before  # last valid outputs kept, never NaN
+        with pytest.raises(FMICallException, match=r"status 2 \(discard\)"):
+            fmu.fmu.doStep(0.0, STEP)
+        assert "is not finite" in fmu.log_text() and "nan" in fmu.log_text()
+        assert f"step at t = 0.0 s refused: input" in fmu.log_text()
+
+
+def test_invalid_design_constants_fail_initialization(built_fmus):
+    code = f"""
+from fmi_support import Slave
+fmu = Slave({str(built_fmus["AdaptiveSlidingController.fmu"])!r}, parameters={{"b": 100.0}})
+try:
+    fmu.initialize()
+except Exception as error:
+    print("REFUSED", error)
+print(fmu.log_text())
+"""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=Path(__file__).parent, timeout=120)
+    assert "REFUSED fmi2EnterInitializationMode failed with status 4 (fatal)" in result.stdout
+    assert "[ERROR] invalid parameters: b = 100.0 must exceed 2 delta_mu + Delta = 150" in result.stdout
