@@ -8,6 +8,13 @@ ModelStructure with each output's input dependencies (an empty list where an
 output does not depend on any input within a step: masters use it to order the
 loop) and the InitialUnknowns (outputs and calculated parameters, depending on
 the parameters and the inputs their output dependencies name).
+
+A variable table is a sequence of rows with the fields
+``name, causality, unit, description, min, max, type, depends_on``:
+causality is parameter, calculatedParameter, input or output; unit a name of
+:data:`fmu_build.units.CATALOGUE` ("1" for dimensionless); min and max None
+or a number; type Real or Integer; depends_on, for an output, the names of
+the inputs it depends on within a step (empty: none).
 """
 from lxml import etree
 

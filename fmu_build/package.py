@@ -45,3 +45,16 @@ def build_fmu(script, package, variables, destination):
     if problems:
         raise FmuBuildError(f"{fmu.name} fails validation:\n" + "\n".join(problems))
     return fmu
+
+
+def pack_system(system_folder, fmus, destination):
+    """Pack the runnable .ssp: ``system_folder``'s SystemStructure.ssd at the root, its resources/
+    (parameter sets) and the built ``fmus`` under resources/. Returns the archive's path."""
+    system_folder, destination = Path(system_folder), Path(destination)
+    with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.write(system_folder / "SystemStructure.ssd", "SystemStructure.ssd")
+        for resource in sorted((system_folder / "resources").iterdir()):
+            archive.write(resource, f"resources/{resource.name}")
+        for fmu in fmus:
+            archive.write(fmu, f"resources/{Path(fmu).name}")
+    return destination

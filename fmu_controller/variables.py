@@ -6,23 +6,14 @@ plant states as the networks' input; hence the units. The adapter
 (:mod:`fmu_controller.controller_fmu`) registers its variables from this table
 and the build step writes units, ranges and the model structure from it.
 
-The row type repeats the plant package's on purpose: the two FMU packages
-share no runtime module (pythonfmu FMUs in one process share ``sys.modules``).
+Each FMU package declares the row type itself: the FMU packages share no
+runtime module (pythonfmu FMUs in one process share ``sys.modules``).
 """
-from typing import NamedTuple, Optional
+from collections import namedtuple
 
-
-class Variable(NamedTuple):
-    """One FMI variable of the controller FMU."""
-
-    name: str
-    causality: str          #: parameter, input or output
-    unit: str               #: a unit name of the build step's catalogue ("1": dimensionless or mixed)
-    description: str
-    min: Optional[float] = None
-    max: Optional[float] = None
-    type: str = "Real"      #: Real or Integer
-    depends_on: tuple = ()  #: for an output: the inputs it depends on within a step
+#: One FMI variable; the fields are those fmu_build.model_description reads (see there).
+Variable = namedtuple("Variable", "name causality unit description min max type depends_on",
+                      defaults=(None, None, "Real", ()))
 
 
 NETWORK_INPUTS = ("V", "gamma", "h", "alpha", "q", "beta", "beta_dot")

@@ -9,22 +9,13 @@ units and the model structure from it, so the two cannot drift apart.
 Units are the names defined in the build step's unit catalogue.
 """
 import math
-from typing import NamedTuple, Optional
+from collections import namedtuple
 
 from .aerodynamics import COEFFICIENT_SETS
 
-
-class Variable(NamedTuple):
-    """One FMI variable of the plant FMU."""
-
-    name: str
-    causality: str          #: parameter, calculatedParameter, input or output
-    unit: str               #: a unit name of the build step's catalogue ("1": dimensionless)
-    description: str
-    min: Optional[float] = None
-    max: Optional[float] = None
-    type: str = "Real"      #: Real or Integer
-    depends_on: tuple = ()  #: for an output: the inputs it depends on within a step
+#: One FMI variable; the fields are those fmu_build.model_description reads (see there).
+Variable = namedtuple("Variable", "name causality unit description min max type depends_on",
+                      defaults=(None, None, "Real", ()))
 
 
 _SET_NAMES = ", ".join(f"{i}: {name}" for i, name in enumerate(COEFFICIENT_SETS))

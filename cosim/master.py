@@ -1,0 +1,260 @@
+"""Run a checked SSP system of FMI 2.0 co-simulation FMUs at a fixed step.
+
+``run(system, out, ...)`` is a function of the system and its parameters with
+no global state: every FMU is unpacked into the run's own temporary folder and
+instantiated under its component's name, so runs can go to worker processes.
+
+1. Read and check the system (:mod:`cosim.ssd`); unpack the FMUs and read their
+   model descriptions; check connectors and parameter values against them
+   (names, causality, type, unit). All of this before any FMU is loaded.
+2. Initialization handshake: instantiate, setupExperiment, set parameters
+   (bindings, then ``parameters`` overrides), enterInitializationMode, propagate
+   outputs to inputs in dependency order (:mod:`cosim.schedule`),
+   exitInitializationMode.
+3. At each t_k = t_0 + k h: propagate, write the row, step every FMU over
+   [t_k, t_k + h]. Values travel in batched get/set calls per FMU with
+   preallocated buffers; no name is looked up in the loop.
+
+An FMU that returns error, discard or fatal stops the run: the rows written so
+far stay in the results file and :class:`CoSimulationError` carries the FMU's
+logged reason.
+"""
+import tempfile
+from ctypes import byref
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fmpy import calloc, extract, free, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real, fmi2ValueReference)
+from fmpy.logging import addLoggerProxy
+
+from .errors import CoSimulationError, SystemDescriptionError
+from .results import ResultWriter
+from .schedule import plan
+from .ssd import SystemDescription, read_system
+from .units import BASE_UNITS, Unit, conversion
+
+_STATUS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
+_SETTERS = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "String": "setString"}
+
+
+@dataclass
+class RunResult:
+    path: Path          #: the results CSV
+    rows: int           #: communication points written (steps + 1)
+    columns: tuple      #: recorded variables, ``component.variable``
+    step: float         #: communication step [s]
+
+
+class _Slave:
+    """One FMU instance with its model description and its log."""
+
+    def __init__(self, component, files, workdir):
+        self.name = component.name
+        archive = files.copy_to(component.source, Path(workdir) / f"{component.name}.fmu")
+        self.model_description = read_model_description(str(archive))
+        self.unzipdir = extract(str(archive), unzipdir=str(Path(workdir) / component.name))
+        self.variables = {v.name: v for v in self.model_description.modelVariables}
+        self.units = {u.name: u for u in self.model_description.unitDefinitions}
+        self.messages = []
+        self.fmu = None
+        self.fatal = False
+
+    def _log(self, environment, instance, status, category, message):
+        self.messages.append((_STATUS[status], message.decode("utf-8", "replace")))
+
+    def instantiate(self):
+        if self.model_description.coSimulation is None:
+            raise SystemDescriptionError(f"component {self.name!r}: the FMU has no co-simulation interface")
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(callbacks))
+        self._callbacks = callbacks  # must outlive the instance
+        self.fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self.unzipdir,
+                             modelIdentifier=self.model_description.coSimulation.modelIdentifier,
+                             instanceName=self.name)
+        # loggingOn: pythonfmu FMUs pass their reasons to the log only with it
+        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+
+    def reasons(self):
+        logged = [f"[{status}] {text}" for status, text in self.messages if status != "OK"]
+        return "; ".join(logged[-5:]) or "no message logged"
+
+    def release(self):
+        if self.fmu is None or self.fatal:
+            return  # after fmi2Fatal no further call is allowed
+        try:
+            self.fmu.terminate()
+        except FMICallException:
+            pass  # an instance that failed may refuse to terminate; it is freed all the same
+        self.fmu.freeInstance()
+
+    def unit(self, name):
+        u = self.units[name]
+        b = u.baseUnit
+        exponents = tuple(int(getattr(b, k, 0) or 0) for k in BASE_UNITS) if b is not None else (0,) * 8
+        return Unit(name, exponents, float(b.factor) if b is not None else 1.0,
+                    float(b.offset) if b is not None else 0.0)
+
+
+def _check_connectors(system, slaves):
+    for component in system.components.values():
+        slave = slaves[component.name]
+        for c in component.connectors.values():
+            v = slave.variables.get(c.name)
+            if v is None:
+                raise SystemDescriptionError(f"{c.where}: the FMU {component.source} has no variable {c.name!r}")
+            if v.causality != c.kind or v.type != c.type:
+                raise SystemDescriptionError(f"{c.where}: declared {c.kind} {c.type}, the FMU has "
+                                             f"{v.causality} {v.type}")
+            if c.unit is not None and v.unit is not None and c.unit != v.unit:
+                raise SystemDescriptionError(f"{c.where}: unit {c.unit!r}, the FMU's variable has {v.unit!r}")
+    for connection in system.connections:
+        if system.components[connection.start[0]].connectors[connection.start[1]].type != "Real":
+            raise SystemDescriptionError(f"{connection.where}: only Real connections are supported")
+
+
+def _parameter_values(system, slaves, overrides):
+    """[(slave, setter, vr, value)]: bindings in SSD order, then ``overrides`` {"component.name": value}."""
+    values = []
+    for component in system.components.values():
+        slave = slaves[component.name]
+        for p in component.parameters:
+            v = slave.variables.get(p.name)
+            if v is None or v.causality not in ("parameter", "input"):
+                raise SystemDescriptionError(f"{p.where}: the FMU {component.source} has no parameter {p.name!r}")
+            if v.type != p.type:
+                raise SystemDescriptionError(f"{p.where}: a {p.type} value for the {v.type} variable {p.name!r}")
+            value = p.value
+            if p.unit is not None and v.unit is not None and p.unit.name != v.unit:
+                convert = conversion(p.unit, slave.unit(v.unit))
+                if convert is None:
+                    raise SystemDescriptionError(f"{p.where}: unit {p.unit.name!r} cannot convert to the "
+                                                 f"variable's {v.unit!r}")
+                value = convert[0] * value + convert[1]
+            values.append((slave, _SETTERS[v.type], v.valueReference, value))
+    for key, value in (overrides or {}).items():
+        component, _, name = key.partition(".")
+        if component not in slaves or name not in slaves[component].variables:
+            raise SystemDescriptionError(f"parameter override {key!r}: no such component variable")
+        v = slaves[component].variables[name]
+        values.append((slaves[component], _SETTERS[v.type], v.valueReference, value))
+    return values
+
+
+class _Transfers:
+    """The compiled propagation: ``values`` holds every output; gets fill it, sets read it."""
+
+    def __init__(self, batches, slaves, connections):
+        self.columns = []
+        index = {}
+        for batch in batches:
+            if batch.kind == "get":
+                for name in batch.variables:
+                    index[(batch.component, name)] = len(self.columns)
+                    self.columns.append(f"{batch.component}.{name}")
+        self.values = np.zeros(len(self.columns))
+        source = {c.end: c for c in connections}
+        self.steps = []
+        for batch in batches:
+            slave = slaves[batch.component]
+            n = len(batch.variables)
+            vrs = (fmi2ValueReference * n)(*(slave.variables[v].valueReference for v in batch.variables))
+            buffer = (fmi2Real * n)()
+            view = np.ctypeslib.as_array(buffer)
+            if batch.kind == "get":
+                targets = np.array([index[(batch.component, v)] for v in batch.variables])
+                self.steps.append(self._getter(slave, vrs, n, buffer, view, targets))
+            else:
+                feeds = [source[(batch.component, v)] for v in batch.variables]
+                sources = np.array([index[c.start] for c in feeds])
+                factor = np.array([c.factor for c in feeds])
+                offset = np.array([c.offset for c in feeds])
+                self.steps.append(self._setter(slave, vrs, n, buffer, view, sources, factor, offset))
+
+    def _getter(self, slave, vrs, n, buffer, view, targets):
+        values = self.values
+
+        def get():
+            slave.fmu.fmi2GetReal(slave.fmu.component, vrs, n, buffer)
+            values[targets] = view
+        return slave, get
+
+    def _setter(self, slave, vrs, n, buffer, view, sources, factor, offset):
+        values = self.values
+
+        def set_():
+            np.multiply(values[sources], factor, out=view)
+            np.add(view, offset, out=view)
+            slave.fmu.fmi2SetReal(slave.fmu.component, vrs, n, buffer)
+        return slave, set_
+
+    def propagate(self, time):
+        for slave, transfer in self.steps:
+            _call(slave, transfer, time)
+
+
+def _call(slave, function, time, *args):
+    try:
+        return function(*args)
+    except FMICallException as error:
+        slave.fatal = error.status == 4
+        raise CoSimulationError(f"{slave.name} at t = {time!r} s: {error}: {slave.reasons()}",
+                                time, slave.name) from None
+
+
+def run(system, out, stop_time=None, step=None, algorithm="gauss-seidel", parameters=None, progress=None):
+    """Run ``system`` (a .ssp, an .ssd or its folder, or a SystemDescription); write ``out`` (CSV).
+
+    ``stop_time`` and ``step`` [s] default to the SSD's DefaultExperiment and
+    its osp:FixedStepAlgorithm baseStepSize; ``parameters`` overrides parameter
+    values by ``"component.variable"``; ``progress(k, steps)`` is called as it goes.
+    """
+    if not isinstance(system, SystemDescription):
+        system = read_system(system)
+    stop = system.stop_time if stop_time is None else stop_time
+    h = system.step_size if step is None else step
+    if stop is None or h is None:
+        raise SystemDescriptionError(f"{system.files.label}: no stop time or step size given, none in the SSD")
+    if not (h > 0 and stop > system.start_time):
+        raise SystemDescriptionError(f"step = {h!r} s must be > 0 and stop time {stop!r} s after the start")
+    steps = round((stop - system.start_time) / h)
+    t0 = system.start_time
+    with tempfile.TemporaryDirectory(prefix="cosim_") as workdir:
+        slaves = {name: _Slave(c, system.files, workdir) for name, c in system.components.items()}
+        _check_connectors(system, slaves)
+        parameter_values = _parameter_values(system, slaves, parameters)
+        batches = plan(list(slaves), {n: s.model_description for n, s in slaves.items()}, system.connections,
+                       algorithm)
+        try:
+            for slave in slaves.values():
+                slave.instantiate()
+                _call(slave, slave.fmu.setupExperiment, t0, None, t0, stop)
+            for slave, setter, vr, value in parameter_values:
+                _call(slave, getattr(slave.fmu, setter), t0, [vr], [value])
+            transfers = _Transfers(batches, slaves, system.connections)
+            for slave in slaves.values():
+                _call(slave, slave.fmu.enterInitializationMode, t0)
+            transfers.propagate(t0)
+            for slave in slaves.values():
+                _call(slave, slave.fmu.exitInitializationMode, t0)
+            with ResultWriter(out, transfers.columns) as writer:
+                for k in range(steps + 1):
+                    t = t0 + k * h  # time from the step count
+                    transfers.propagate(t)
+                    writer.write(t, transfers.values.tolist())
+                    if progress is not None:
+                        progress(k, steps)
+                    if k == steps:
+                        break
+                    for slave in slaves.values():
+                        _call(slave, slave.fmu.doStep, t, t, h)
+        finally:
+            for slave in slaves.values():
+                slave.release()
+    return RunResult(Path(out), steps + 1, tuple(transfers.columns), h)
