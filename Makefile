@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup build test demo clean
+.PHONY: setup build test demo bench clean
 
 setup: $(STAMP)
 
@@ -12,7 +12,7 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,derive]'
+	$(PY) -m pip install --quiet -e '.[test,derive,plot]'
 	touch $@
 
 build: $(STAMP)
@@ -21,8 +21,14 @@ build: $(STAMP)
 test: build
 	$(PY) -m pytest -q
 
+# the paper scenario through the FMUs, Figure 1, and the tracking figures beside the baselines
 demo: build
-	@echo "make demo arrives with the closed loop (issue: SSP master and closed loop); built FMUs are in build/"
+	$(VENV)/bin/hypersonic-cosim run build/HypersonicLoop.ssp --out results
+	$(VENV)/bin/hypersonic-cosim plot results/results.csv --out results/figure1.png
+	$(PY) -m closed_loop.report results/results.csv
+
+bench: build
+	$(PY) benchmarks/closed_loop_speed.py
 
 clean:
 	rm -rf build results $(VENV)

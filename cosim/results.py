@@ -4,6 +4,8 @@ A run that fails keeps every row it wrote; the file is valid CSV at any moment.
 """
 from pathlib import Path
 
+import numpy as np
+
 
 class ResultWriter:
     """``time`` then one column per recorded variable (``component.variable``)."""
@@ -28,3 +30,11 @@ class ResultWriter:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def read_results(path):
+    """{column: array} of a results CSV written by :class:`ResultWriter`."""
+    with Path(path).open() as handle:
+        names = handle.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, i] for i, name in enumerate(names)}

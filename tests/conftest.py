@@ -2,6 +2,8 @@
 import pytest
 
 import build_fmus
+from closed_loop.direct import run as run_direct
+from closed_loop.scenario import Scenario
 
 
 @pytest.fixture(scope="session")
@@ -15,3 +17,9 @@ def built_fmus(tmp_path_factory):
 @pytest.fixture(scope="session")
 def plant_fmu(built_fmus):
     return built_fmus["HypersonicPlant.fmu"]
+
+
+@pytest.fixture(scope="session")
+def direct_runs():
+    """The paper scenario in the direct loop, once per session: {mode: results}."""
+    return {mode: run_direct(Scenario(), mode) for mode in ("adaptive", "frozen", "known")}

@@ -8,13 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from closed_loop.direct import run
-from closed_loop.scenario import Scenario
 
-
-@pytest.fixture(scope="module")
-def runs():
-    return {mode: run(Scenario(), mode) for mode in ("adaptive", "frozen", "known")}
+@pytest.fixture
+def runs(direct_runs):
+    return direct_runs
 
 
 def _errors(result):
