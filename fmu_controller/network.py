@@ -19,7 +19,7 @@ import itertools
 
 import numpy as np
 
-from .reductions import matvec
+from .reductions import squared_row_norms
 
 
 class GaussianBasis:
@@ -55,4 +55,4 @@ class GaussianBasis:
     def __call__(self, x):
         """g(x), shape (N,), each in (0, 1]."""
         d = self.centres - self.normalise(x)
-        return np.exp(-self._gain * matvec(d, d))
+        return np.exp(-self._gain * squared_row_norms(d))
