@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from fmu_controller.network import GaussianBasis
+from fmu_controller.parameters import ControllerParameters
 
 
 def sinusoid_reference(amplitudes, frequencies, order):
@@ -76,6 +77,17 @@ class CoupledMasses:
         return np.array([x[1], acceleration[0], x[3], acceleration[1]])
 
     outputs = staticmethod(SpanPlant.outputs)
+
+
+def coupled_masses_params(**changes):
+    """Controller constants for :class:`CoupledMasses`: B = M^-1 has (B + B^T)/2 eigenvalues 0.47 and
+    1.16 1/kg, so b = 0.4; the networks take x = (q1, q1', q2, q2')."""
+    values = dict(relative_degrees=(2, 2), bandwidths=(2.0, 2.0), k_pd=2.0, sigma_v=0.2, sigma_f=0.2, sigma_mu=2.0,
+                  delta_mu=0.05, Delta=0.05, b=0.4, eps_mu=0.05, Phi=0.05, k_f=(20.0, 20.0), k_mu=0.5,
+                  mu_initial=0.8, f_nodes=(3, 1, 3, 1), f_width=0.5, mu_nodes=(1, 1, 1, 1), mu_width=0.5,
+                  network_centre=(0.0,) * 4, network_scale=(1.0, 2.0, 1.0, 2.0))
+    values.update(changes)
+    return ControllerParameters(**values)
 
 
 def rk4(rates, x, u, dt):

@@ -13,7 +13,7 @@ from fmu_controller.network import GaussianBasis
 from fmu_controller.parameters import ControllerParameters
 from fmu_controller.surfaces import known_term, sliding_surface, tracking_errors
 from fmu_controller.switching import HysteresisSign, rho_switch, sliding_unit_vector
-from mimo_plants import CoupledMasses, sinusoid_reference
+from mimo_plants import CoupledMasses, coupled_masses_params, sinusoid_reference
 
 RNG = np.random.default_rng(11)
 
@@ -118,7 +118,7 @@ def test_weights_frozen_inside_the_dead_zone():
 
 
 def test_advance_leaves_weights_unchanged_inside_dead_zone():
-    params = _two_output_params(Phi=10.0)
+    params = coupled_masses_params(Phi=10.0)
     controller = AdaptiveSlidingController(params)
     controller.theta_f += 0.1
     before = controller.get_state()
@@ -131,7 +131,7 @@ def test_advance_leaves_weights_unchanged_inside_dead_zone():
 
 # -- control law (4.4)-(4.5) and the known-model law (2.8)/(2.10) -----------------
 def test_control_law_equals_known_model_law_with_exact_estimates():
-    params = _two_output_params(sigma_v=0.0, sigma_f=0.0, delta_mu=0.0, Phi=0.01)
+    params = coupled_masses_params(sigma_v=0.0, sigma_f=0.0, delta_mu=0.0, Phi=0.01)
     controller = AdaptiveSlidingController(params)
     plant = CoupledMasses()
     for _ in range(20):
@@ -167,13 +167,6 @@ def test_gaussian_basis_is_the_seeds_form():
 
 
 # -- parameters and inputs -----------------------------------------------------------
-def _two_output_params(**changes):
-    values = dict(relative_degrees=(2, 2), bandwidths=(2.0, 2.0), k_pd=2.0, sigma_v=0.2, sigma_f=0.2, sigma_mu=2.0,
-                  delta_mu=0.05, Delta=0.05, b=0.4, eps_mu=0.05, Phi=0.05, k_f=(20.0, 20.0), k_mu=0.5,
-                  mu_initial=0.8, f_nodes=(3, 1, 3, 1), f_width=0.5, mu_nodes=(1, 1, 1, 1), mu_width=0.5,
-                  network_centre=(0.0,) * 4, network_scale=(1.0, 2.0, 1.0, 2.0))
-    values.update(changes)
-    return ControllerParameters(**values)
 
 
 @pytest.mark.parametrize("changes, reason", [
@@ -190,7 +183,7 @@ def _two_output_params(**changes):
 ])
 def test_invalid_parameters_are_refused_with_reason(changes, reason):
     with pytest.raises(InvalidParameterError) as error:
-        _two_output_params(**changes).check()
+        coupled_masses_params(**changes).check()
     assert str(error.value) == reason
 
 
@@ -201,7 +194,7 @@ def test_default_parameters_are_admissible():
 
 @pytest.mark.parametrize("where", ["y", "y_d", "network_input"])
 def test_non_finite_inputs_are_refused_naming_the_input(where):
-    controller = AdaptiveSlidingController(_two_output_params())
+    controller = AdaptiveSlidingController(coupled_masses_params())
     outputs, refs, z = [np.zeros(2), np.zeros(2)], [np.zeros(3), np.zeros(3)], np.zeros(4)
     {"y": outputs[1], "y_d": refs[1], "network_input": z}[where][1] = math.nan
     name = {"y": r"y2\[1\]", "y_d": r"y_d2\[1\]", "network_input": r"network_input\[1\]"}[where]
