@@ -8,6 +8,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.logging import addLoggerProxy
 from fmpy import calloc, free
 
+from fmu_controller.variables import INPUTS as CONTROLLER_INPUTS
+
 STATUS_NAMES = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
 
 
@@ -67,3 +69,18 @@ class Slave:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def controller_fmu_inputs(measured, commanded, x):
+    """The controller FMU's inputs, in its table's order, from the core's grouped inputs."""
+    values = dict(zip(("V_d", "V_d_dot", "V_d_ddot", "V_d_dddot"), commanded[0]))
+    values.update(zip(("h_d", "h_d_dot", "h_d_ddot", "h_d_dddot", "h_d_ddddot"), commanded[1]))
+    values.update(zip(("V", "V_dot", "V_ddot"), measured[0]))
+    values.update(zip(("h", "h_dot", "h_ddot", "h_dddot"), measured[1]))
+    values.update(zip(("gamma", "alpha", "q", "beta", "beta_dot"), (x[1], x[3], x[4], x[5], x[6])))
+    return [values[n] for n in [v.name for v in CONTROLLER_INPUTS]]
+
+
+def controller_fmu_outputs(s):
+    return [*s.u, s.errors[0][0], s.errors[1][0], *s.S, s.S_norm, *s.v, *s.f_a, s.mu_a, s.mu_c, float(s.sign),
+            s.rho, s.u_bar]

@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 
 from closed_loop.direct import controller_inputs, references
 from closed_loop.scenario import Scenario
-from fmi_support import Slave
+from fmi_support import Slave, controller_fmu_inputs, controller_fmu_outputs
 from fmu_controller.controller import AdaptiveSlidingController
 from fmu_controller.variables import ALL_INPUTS, INPUTS, OUTPUTS, VARIABLES
 from fmu_plant.simulation import PlantSimulation
@@ -22,21 +22,6 @@ from fmu_plant.trim import trim
 INPUT_NAMES = [v.name for v in INPUTS]
 OUTPUT_NAMES = [v.name for v in OUTPUTS]
 STEP = 1e-3
-
-
-def _flat_inputs(measured, commanded, x):
-    """The FMU's inputs, in the table's order, from the core's grouped inputs."""
-    values = dict(zip(("V_d", "V_d_dot", "V_d_ddot", "V_d_dddot"), commanded[0]))
-    values.update(zip(("h_d", "h_d_dot", "h_d_ddot", "h_d_dddot", "h_d_ddddot"), commanded[1]))
-    values.update(zip(("V", "V_dot", "V_ddot"), measured[0]))
-    values.update(zip(("h", "h_dot", "h_ddot", "h_dddot"), measured[1]))
-    values.update(zip(("gamma", "alpha", "q", "beta", "beta_dot"), (x[1], x[3], x[4], x[5], x[6])))
-    return [values[n] for n in INPUT_NAMES]
-
-
-def _core_outputs(s):
-    return [*s.u, s.errors[0][0], s.errors[1][0], *s.S, s.S_norm, *s.v, *s.f_a, s.mu_a, s.mu_c, float(s.sign),
-            s.rho, s.u_bar]
 
 
 def _loop_parts(scenario):
@@ -71,14 +56,14 @@ def test_fmu_in_closed_loop_equals_core(built_fmus):
     with Slave(built_fmus["AdaptiveSlidingController.fmu"]) as fmu:
         plant_a, (velocity, altitude) = _loop_parts(scenario)
         plant_b, _ = _loop_parts(scenario)
-        fmu.set(dict(zip(INPUT_NAMES, _flat_inputs(*controller_inputs(plant_a, 0.0, velocity, altitude)))))
+        fmu.set(dict(zip(INPUT_NAMES, controller_fmu_inputs(*controller_inputs(plant_a, 0.0, velocity, altitude)))))
         fmu.initialize()
         for k in range(3000):
             t = k * STEP
-            fmu.set(dict(zip(INPUT_NAMES, _flat_inputs(*controller_inputs(plant_a, t, velocity, altitude)))))
+            fmu.set(dict(zip(INPUT_NAMES, controller_fmu_inputs(*controller_inputs(plant_a, t, velocity, altitude)))))
             ours = fmu.get(OUTPUT_NAMES)  # the outputs after setting inputs at t_k: u(t_k), no delay
             signals = core.evaluate(*controller_inputs(plant_b, t, velocity, altitude))
-            assert ours == _core_outputs(signals), t
+            assert ours == controller_fmu_outputs(signals), t
             plant_a.step(tuple(ours[:2]), STEP)
             plant_b.step(tuple(signals.u), STEP)
             fmu.fmu.doStep(t, STEP)
@@ -96,7 +81,7 @@ def _record_inputs(scenario, steps):
     for k in range(steps + 1):
         t = k * STEP
         grouped = controller_inputs(plant, t, velocity, altitude)
-        rows.append([t, *_flat_inputs(*grouped)])
+        rows.append([t, *controller_fmu_inputs(*grouped)])
         signals = core.evaluate(*grouped)
         plant.step(tuple(signals.u), STEP)
         core.advance(signals, STEP)
@@ -136,11 +121,11 @@ def test_fmpy_command_line_with_input_csv_equals_core(built_fmus, tmp_path):
                                                                           "h_d_dddot", "h_d_ddddot"))],
                 pick(("V", "gamma", "h", "alpha", "q", "beta", "beta_dot")))
 
-    expected = [_core_outputs(core.evaluate(*grouped(rows[0])))]
+    expected = [controller_fmu_outputs(core.evaluate(*grouped(rows[0])))]
     for k, row in enumerate(rows[:-1]):
         signals = core.evaluate(*grouped(row))
         core.advance(signals, (k + 1) * STEP - k * STEP)  # fmpy's step: the difference of its time grid
-        expected.append(_core_outputs(core.evaluate(*grouped(row))))
+        expected.append(controller_fmu_outputs(core.evaluate(*grouped(row))))
     got = np.array([[float(r[n]) for n in OUTPUT_NAMES] for r in recorded])
     np.testing.assert_array_equal(got, np.array(expected))
 
@@ -148,7 +133,7 @@ def test_fmpy_command_line_with_input_csv_equals_core(built_fmus, tmp_path):
 def test_fmu_state_restore_is_bit_identical(built_fmus):
     scenario = Scenario()
     plant, (velocity, altitude) = _loop_parts(scenario)
-    inputs = [_flat_inputs(*controller_inputs(plant, k * STEP, velocity, altitude)) for k in range(1)]
+    inputs = [controller_fmu_inputs(*controller_inputs(plant, k * STEP, velocity, altitude)) for k in range(1)]
     with Slave(built_fmus["AdaptiveSlidingController.fmu"]) as fmu:
         fmu.set(dict(zip(INPUT_NAMES, inputs[0])))
         fmu.initialize()
@@ -188,7 +173,7 @@ def test_non_finite_input_is_discarded_naming_the_input(built_fmus, name):
 
 def test_invalid_design_constants_fail_initialization(built_fmus):
     code = f"""
-from fmi_support import Slave
+from fmi_support import Slave, controller_fmu_inputs, controller_fmu_outputs
 fmu = Slave({str(built_fmus["AdaptiveSlidingController.fmu"])!r}, parameters={{"b": 100.0}})
 try:
     fmu.initialize()

@@ -1,0 +1,64 @@
+"""FMU instances never share state: two controller loops side by side in one process, and module names."""
+import zipfile
+
+from closed_loop.direct import controller_inputs, references
+from closed_loop.scenario import Scenario
+from fmi_support import Slave, controller_fmu_inputs
+from fmu_controller.controller import AdaptiveSlidingController
+from fmu_controller.parameters import ControllerParameters
+from fmu_controller.variables import INPUTS
+from fmu_plant.simulation import PlantSimulation
+from fmu_plant.trim import trim
+
+STEP = 1e-3
+NAMES = [v.name for v in INPUTS]
+
+
+def _loop(scenario):
+    point = trim(scenario.vehicle)
+    return PlantSimulation(scenario.vehicle, point.state), references(scenario, point.state[0])
+
+
+def test_two_controller_instances_in_one_process_do_not_interfere(built_fmus):
+    """Two closed loops, each with its own controller FMU instance (different gains), stepped interleaved:
+    each equals its own direct loop over the cores, to the bit."""
+    scenarios = (Scenario(), Scenario(controller=ControllerParameters(k_pd=2.0, k_f=(8.0, 3.0))))
+    fmu_path = built_fmus["AdaptiveSlidingController.fmu"]
+    with Slave(fmu_path, "loop_a") as a, Slave(fmu_path, "loop_b", parameters={"k_pd": 2.0, "k_f_V": 8.0,
+                                                                                "k_f_h": 3.0}) as b:
+        loops = [(a, *_loop(s)) for s in scenarios[:1]] + [(b, *_loop(s)) for s in scenarios[1:]]
+        cores = [(AdaptiveSlidingController(s.controller), *_loop(s)) for s in scenarios]
+        for fmu, plant, (velocity, altitude) in loops:
+            fmu.set(dict(zip(NAMES, controller_fmu_inputs(*controller_inputs(plant, 0.0, velocity, altitude)))))
+            fmu.initialize()
+        for k in range(1500):
+            t = k * STEP
+            for (fmu, plant, (velocity, altitude)), (core, core_plant, (v2, a2)) in zip(loops, cores):
+                fmu.set(dict(zip(NAMES, controller_fmu_inputs(*controller_inputs(plant, t, velocity, altitude)))))
+                u = fmu.get(["beta_c", "delta_e"])
+                signals = core.evaluate(*controller_inputs(core_plant, t, v2, a2))
+                assert u == list(signals.u)
+                plant.step(tuple(u), STEP)
+                core_plant.step(tuple(signals.u), STEP)
+                fmu.fmu.doStep(t, STEP)
+                core.advance(signals, STEP)
+        states = [plant.state for _, plant, _ in loops]
+    assert states[0] != states[1]  # the two loops really differ
+    assert [c[1].state for c in cores] == states
+
+
+def _top_level_modules(fmu):
+    with zipfile.ZipFile(fmu) as archive:
+        names = [n[len("resources/"):] for n in archive.namelist() if n.startswith("resources/")]
+    return {n.split("/")[0].removesuffix(".py") for n in names if n.endswith(".py")}
+
+
+def test_fmus_share_no_module_name_but_pythonfmus_own(built_fmus):
+    """pythonfmu FMUs in one interpreter share sys.modules: only pythonfmu's runtime (same version in all) is
+    common; each model's package and adapter module are its own."""
+    modules = {name: _top_level_modules(path) for name, path in built_fmus.items()}
+    assert modules["HypersonicPlant.fmu"] == {"pythonfmu", "fmu_plant", "plant_fmu"}
+    assert modules["AdaptiveSlidingController.fmu"] == {"pythonfmu", "fmu_controller", "controller_fmu"}
+    assert modules["ReferenceGenerator.fmu"] == {"pythonfmu", "fmu_reference", "reference_fmu"}
+    shared = set.intersection(*modules.values())
+    assert shared == {"pythonfmu"}
