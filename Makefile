@@ -12,7 +12,11 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,derive,plot]'
+	$(PY) -m pip install --quiet -e '.[test,derive,plot,interop]'
+	# Ecos (ecospy) needs Debian's libtbb12, and its wheel installs its ecos and proxyfmu
+	# executables without execute bits
+	ldconfig -p | grep -q 'libtbb\.so\.12 ' || (apt-get update -qq && apt-get install -y -qq libtbb12)
+	$(PY) -c "import ecospy, pathlib; [p.chmod(0o755) for p in (pathlib.Path(ecospy.__file__).parent / 'binaries').iterdir() if p.suffix in ('', '.so')]"
 	touch $@
 
 build: $(STAMP)

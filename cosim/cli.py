@@ -2,6 +2,7 @@
 
     hypersonic-cosim run build/HypersonicLoop.ssp --stop-time 60 --step 1e-3 --out results/
     hypersonic-cosim plot results/results.csv --out results/figure1.png
+    eval "$(hypersonic-cosim host-env)"   # before running the FMUs in a non-Python host (ecos, proxyfmu)
 
 ``run`` exits 2 on a malformed system (nothing ran) and 1 on an FMU failure
 during the run (the rows so far are in the results file), printing the reason.
@@ -57,8 +58,13 @@ def main(argv=None):
     plot_parser = commands.add_parser("plot", help="draw the paper's Figure 1 from a results CSV")
     plot_parser.add_argument("results", type=Path)
     plot_parser.add_argument("--out", type=Path, help="PNG (default: figure1.png beside the results)")
+    commands.add_parser("host-env", help="print the environment a non-Python FMI host needs for these FMUs")
     args = parser.parse_args(argv)
 
+    if args.command == "host-env":
+        from .host_environment import host_environment, shell_lines
+        print(shell_lines(host_environment()))
+        return 0
     if args.command == "plot":
         from .figure import plot_figure1
         print(plot_figure1(args.results, args.out or args.results.with_name("figure1.png")))

@@ -49,6 +49,11 @@ class RunResult:
     step: float         #: communication step [s]
 
 
+def _plain(path):
+    """True where ``path`` becomes a file URI with no escape but %20 (what pythonfmu understands)."""
+    return all(c == " " or (c.isascii() and c.isprintable() and c not in "%#?") for c in str(path))
+
+
 class _Slave:
     """One FMU instance with its model description and its log."""
 
@@ -67,6 +72,11 @@ class _Slave:
         self.messages.append((_STATUS[status], message.decode("utf-8", "replace")))
 
     def instantiate(self):
+        if self.model_description.generationTool.startswith("PythonFMU") and not _plain(self.unzipdir):
+            # pythonfmu 0.7.0 decodes only %20 in the resource URI; any other escape (non-ASCII,
+            # '%', '#') makes it look in a folder that does not exist and crash the host process
+            raise CoSimulationError(f"{self.name}: a pythonfmu FMU cannot run from {self.unzipdir!r} (only plain "
+                                    f"ASCII paths work; set TMPDIR to such a folder)", component=self.name)
         if self.model_description.coSimulation is None:
             raise SystemDescriptionError(f"component {self.name!r}: the FMU has no co-simulation interface")
         callbacks = fmi2CallbackFunctions()
@@ -79,7 +89,11 @@ class _Slave:
                              modelIdentifier=self.model_description.coSimulation.modelIdentifier,
                              instanceName=self.name)
         # loggingOn: pythonfmu FMUs pass their reasons to the log only with it
-        self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        try:
+            self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        except Exception as error:  # fmpy raises a bare Exception when fmi2Instantiate returns NULL
+            self.fmu = None
+            raise CoSimulationError(f"{self.name}: {error}: {self.reasons()}", component=self.name) from None
 
     def reasons(self):
         logged = [f"[{status}] {text}" for status, text in self.messages if status != "OK"]

@@ -1,0 +1,1 @@
+"""Running our FMUs and .ssp in other FMI tools, and comparing with our master."""

@@ -1,0 +1,106 @@
+"""The FMUs and the .ssp in other FMI tools, against our master, on the paper scenario shortened to 2 s.
+
+Every foreign host runs in a subprocess (interop/hosts.py), so that a crash is a failed test with its
+reason, not a dead test run. libcosim, Ecos and fmu-manipulation-toolbox's container are Jacobi
+masters (each FMU steps on the values of the previous communication point): against our master in
+Jacobi mode the difference vanishes; against our default Gauss-Seidel order it is the one-step delay
+of the command. docs/interoperability.md has the same comparison over the full 60 s.
+"""
+import csv
+import os
+import subprocess
+
+import pytest
+
+from cosim.host_environment import host_environment
+from cosim.master import run
+from cosim.results import read_results
+from interop import hosts
+
+STOP = 2.0
+FMUS = ["HypersonicPlant.fmu", "AdaptiveSlidingController.fmu", "ReferenceGenerator.fmu"]
+
+
+@pytest.fixture(scope="module")
+def system(built_fmus):
+    return next(iter(built_fmus.values())).with_name("HypersonicLoop.ssp")
+
+
+@pytest.fixture(scope="module")
+def ours(system, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("ours")
+    return {algorithm: read_results(run(system, folder / f"{algorithm}.csv", stop_time=STOP, algorithm=algorithm).path)
+            for algorithm in ("gauss-seidel", "jacobi")}
+
+
+def _check_jacobi_match(times, theirs, ours, tolerance=0.0):
+    jacobi = hosts.differences(times, theirs, ours["jacobi"])
+    assert all(d <= tolerance for d in jacobi.values()), jacobi
+    assert hosts.differences(times, theirs, ours["gauss-seidel"])["plant.h"] > 1e-4  # the ordering shows
+    assert len(times) == round(STOP / hosts.SAMPLE) and times[-1] == pytest.approx(STOP)
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_fmpy_command_line_info_validate_simulate(built_fmus, tmp_path, name):
+    fmu, fmpy = str(built_fmus[name]), str(hosts.BIN / "fmpy")
+    info = subprocess.run([fmpy, "info", fmu], capture_output=True, text=True, timeout=120)
+    assert info.returncode == 0 and "Co-Simulation" in info.stdout
+    validate = subprocess.run([fmpy, "validate", fmu], capture_output=True, text=True, timeout=120)
+    assert validate.returncode == 0 and "No problems found." in validate.stdout
+    out = tmp_path / "out.csv"
+    simulate = subprocess.run([fmpy, "simulate", fmu, "--stop-time", "0.5", "--output-interval", "0.001",
+                               "--output-file", str(out)], capture_output=True, text=True, timeout=300)
+    assert simulate.returncode == 0, simulate.stderr
+    with out.open() as handle:
+        rows = list(csv.reader(handle))
+    assert len(rows) == 502 and all(v not in ("nan", "inf") for v in rows[-1])
+
+
+@pytest.mark.parametrize("name", FMUS)
+def test_fmutool_check(built_fmus, name):
+    done = subprocess.run([str(hosts.BIN / "fmutool"), "-input", str(built_fmus[name]), "-check"],
+                          capture_output=True, text=True, timeout=300)
+    output = done.stdout + done.stderr
+    assert done.returncode == 0, output
+    assert "This FMU seems to be compliant with FMI-2.0." in output
+    assert "No semantic error against the FMI-2 standard." in output
+
+
+def test_container_fmu_of_the_closed_loop_simulated_by_fmpy(system, built_fmus, ours, tmp_path):
+    _check_jacobi_match(*hosts.run_container(system, built_fmus.values(), STOP, tmp_path), ours)
+
+
+def test_libcosim_runs_the_ssp_unchanged(system, ours):
+    _check_jacobi_match(*hosts.run_libcosim(system, STOP), ours, tolerance=1e-12)
+
+
+def test_ecospy_in_process_with_the_parameter_set(system, ours, tmp_path):
+    # the controller columns are the commands the plant holds over [t_k, t_k+1] (its inputs)
+    _check_jacobi_match(*hosts.run_ecospy(system, STOP, {**os.environ, "TMPDIR": str(tmp_path)}), ours,
+                        tolerance=1e-12)
+
+
+def test_ecos_command_line_needs_the_host_environment(system, ours, tmp_path):
+    bare = subprocess.run(hosts.ecos_command(system, STOP), capture_output=True, text=True, timeout=600,
+                          cwd=tmp_path, env=hosts.bare_environment(tmp_path))
+    assert bare.returncode != 0  # pythonfmu's library cannot load without libpython: a crash
+    times, theirs = hosts.run_ecos_cli(system, STOP, tmp_path)
+    assert len(times) == round(STOP / hosts.SAMPLE)
+    # the CLI writes 6 decimals
+    assert all(d <= 5e-7 for d in hosts.differences(times, theirs, ours["jacobi"]).values())
+
+
+def test_proxyfmu_runs_the_plant_out_of_process(system, ours, tmp_path):
+    """The plant in Ecos' proxyfmu server process: a non-Python host, so it needs the host environment."""
+    hosts.ecos_binaries()
+    environment = {**os.environ, **host_environment(), "TMPDIR": str(tmp_path)}
+    times, theirs = hosts.run_ecospy(hosts.proxied(system, tmp_path / "proxied.ssp"), STOP, environment)
+    _check_jacobi_match(times, theirs, ours, tolerance=1e-12)
+
+
+def test_host_environment_command(tmp_path):
+    done = subprocess.run([str(hosts.BIN / "hypersonic-cosim"), "host-env"], capture_output=True, text=True)
+    assert done.returncode == 0
+    lines = dict(line.removeprefix("export ").split("=", 1) for line in done.stdout.splitlines())
+    assert set(lines) == {"LD_PRELOAD", "PYTHONHOME", "PYTHONPATH"}
+    assert lines["LD_PRELOAD"].rsplit("/", 1)[1].startswith("libpython3") and os.path.exists(lines["LD_PRELOAD"])
