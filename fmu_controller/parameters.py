@@ -25,7 +25,7 @@ class ControllerParameters:
     """
 
     relative_degrees: tuple = (3, 4)          #: r_i
-    bandwidths: tuple = (1.5, 1.0)            #: lambda_i [1/s]
+    bandwidths: tuple = (1.5, 1.3)            #: lambda_i [1/s]
     k_pd: float = 1.0                         #: PD gain k_PD [1/s]
     sigma_v: float = 0.2                      #: time-varying sliding gain on ||v|| [-]
     sigma_f: float = 0.2                      #: time-varying sliding gain on ||f^a|| [-]
@@ -34,7 +34,7 @@ class ControllerParameters:
     Delta: float = 50.0                       #: width of rho's linear ramp [units of mu]
     b: float = 500.0                          #: lower bound of mu (Assumption 1) [units of mu]
     eps_mu: float = 50.0                      #: designer's bound on mu's approximation error [units of mu]
-    Phi: float = 1.0                          #: boundary layer and dead zone of ||S|| [units of S]
+    Phi: float = 2.0                          #: boundary layer and dead zone of ||S|| [units of S]
     k_f: tuple = (5.0, 5.0)                   #: adaptation gains of f^a_i [units of f per unit S per s]
     k_mu: float = 1.0                         #: adaptation gain of mu^a
     mu_initial: float = 1000.0                #: fixed offset of mu^a: the initial estimate [units of mu]

@@ -2,9 +2,11 @@
 
 Outputs are the commands and their exact derivatives at the FMU's current
 time. Time comes from the step count: while the master steps on a fixed grid
-(every doStep starts at t0 + n h with the same h) the time after a step is
-t0 + (n + 1) h, the same number the master and the direct loop compute;
-otherwise it is currentCommunicationPoint + communicationStepSize.
+(every doStep starts at t0 + n h with the same h, up to the last bits of the
+master's own representation of time: libcosim counts integer nanoseconds,
+Ecos sums its steps) the time after a step is t0 + (n + 1) h, the same number
+our master and the direct loop compute; otherwise it is
+currentCommunicationPoint + communicationStepSize.
 Loaded by pythonfmu as the top-level module ``reference_fmu``.
 """
 import math
@@ -19,6 +21,11 @@ from fmu_reference.variables import OUTPUTS, PARAMETERS
 _TYPES = {"Real": Real, "Integer": Integer}
 _DEFAULTS = dict(V_0=15_060.285, velocity_step=50.0, velocity_step_time=0.0, prefilter_bandwidth=1.0,
                  prefilter_order=4, h_0=110_000.0, altitude_amplitude=100.0, altitude_frequency=0.1 * math.pi)
+
+
+def _close(a, b, scale=None):
+    """Equal up to the last bits: masters represent t0 + n h differently (integer nanoseconds, running sums)."""
+    return abs(a - b) <= 1e-9 * abs(scale if scale is not None else b)
 
 
 class ReferenceGenerator(Fmi2Slave):
@@ -86,13 +93,12 @@ class ReferenceGenerator(Fmi2Slave):
         return super().get_real(vrs)
 
     def do_step(self, current_time, step_size):
-        if self._grid is None and current_time == self._start:
-            self._grid = (step_size, 0)
-        if self._grid is not None and step_size == self._grid[0] and \
-                current_time == self._start + self._grid[1] * step_size:
-            steps = self._grid[1] + 1
-            self._grid = (step_size, steps)
-            self._time = self._start + steps * step_size
+        h, steps = self._grid if self._grid is not None else (step_size, 0)
+        on_grid = (_close(step_size, h) and _close(current_time, self._start + steps * h, h)
+                   and (self._grid is not None or steps == 0))
+        if on_grid:
+            self._grid = (h, steps + 1)
+            self._time = self._start + (steps + 1) * h
         else:
             self._grid = None  # off the fixed grid: from now on the master's own times
             self._time = current_time + step_size

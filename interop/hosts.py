@@ -92,9 +92,11 @@ print(json.dumps(rows))
 """
 
 
-def run_ecospy(system, stop, environment=None):
-    """Ecos in-process (ecospy), parameter set PaperScenario applied."""
-    return _json_line(python(ECOSPY, system, round(stop / SAMPLE), env=environment))
+def run_ecospy(system, stop, folder, environment=None):
+    """Ecos in-process (ecospy), parameter set PaperScenario applied; ``folder`` is the working folder
+    (proxyfmu writes its logs/ there) and the temporary folder (Ecos leaves its unpacked SSPs there)."""
+    environment = {**(environment or os.environ), "TMPDIR": str(folder)}
+    return _json_line(python(ECOSPY, system, round(stop / SAMPLE), env=environment, cwd=folder))
 
 
 def proxied(system, destination):

@@ -38,17 +38,17 @@ def main():
         scratch = Path(scratch)
         ours = {a: read_results(run(system, scratch / f"{a}.csv", stop_time=stop, algorithm=a).path)
                 for a in ("gauss-seidel", "jacobi")}
-        environment = {**os.environ, "TMPDIR": str(scratch)}
-        proxy_environment = {**environment, **host_environment()}
+        proxy_environment = {**os.environ, **host_environment()}
         runs = [
             (f"libcosim {version('libcosimpy')} (libcosimpy)", "`CosimExecution.from_ssp_file` on the .ssp",
              lambda: hosts.run_libcosim(system, stop)),
             (f"Ecos {version('ecospy')} (ecospy, in process)", "`EcosSimulation(ssp_path=...)`, parameter set "
-             "PaperScenario", lambda: hosts.run_ecospy(system, stop, environment)),
+             "PaperScenario", lambda: hosts.run_ecospy(system, stop, scratch)),
             (f"Ecos {version('ecospy')} `ecos` CLI", "`ecos simulate --path ... --parameterSet PaperScenario` with "
              "`hypersonic-cosim host-env` (CSV: 6 decimals)", lambda: hosts.run_ecos_cli(system, stop, scratch)),
             (f"Ecos {version('ecospy')} proxyfmu", "the plant out of process (`proxyfmu://localhost?file=...`)",
-             lambda: hosts.run_ecospy(hosts.proxied(system, scratch / "proxied.ssp"), stop, proxy_environment)),
+             lambda: hosts.run_ecospy(hosts.proxied(system, scratch / "proxied.ssp"), stop, scratch,
+                                      proxy_environment)),
             (f"fmu-manipulation-toolbox {version('fmu-manipulation-toolbox')}", "`fmucontainer` container FMU of "
              "the loop, simulated by fmpy", lambda: hosts.run_container(system, FMUS, stop, scratch / "container")),
         ]

@@ -33,9 +33,10 @@ def ours(system, tmp_path_factory):
             for algorithm in ("gauss-seidel", "jacobi")}
 
 
-def _check_jacobi_match(times, theirs, ours, tolerance=0.0):
+def _check_jacobi_match(times, theirs, ours, relative=0.0):
+    """Equal to our Jacobi run, to ``relative`` times each signal's largest magnitude (0: to the bit)."""
     jacobi = hosts.differences(times, theirs, ours["jacobi"])
-    assert all(d <= tolerance for d in jacobi.values()), jacobi
+    assert all(d <= relative * abs(ours["jacobi"][s]).max() for s, d in jacobi.items()), jacobi
     assert hosts.differences(times, theirs, ours["gauss-seidel"])["plant.h"] > 1e-4  # the ordering shows
     assert len(times) == round(STOP / hosts.SAMPLE) and times[-1] == pytest.approx(STOP)
 
@@ -71,13 +72,14 @@ def test_container_fmu_of_the_closed_loop_simulated_by_fmpy(system, built_fmus, 
 
 
 def test_libcosim_runs_the_ssp_unchanged(system, ours):
-    _check_jacobi_match(*hosts.run_libcosim(system, STOP), ours, tolerance=1e-12)
+    # libcosim hands the FMUs step sizes from its integer-nanosecond clock (t_k+1 - t_k in seconds), which
+    # differ from 0.001 in the last bit: the controller's weights then differ at rounding level
+    _check_jacobi_match(*hosts.run_libcosim(system, STOP), ours, relative=1e-10)
 
 
 def test_ecospy_in_process_with_the_parameter_set(system, ours, tmp_path):
     # the controller columns are the commands the plant holds over [t_k, t_k+1] (its inputs)
-    _check_jacobi_match(*hosts.run_ecospy(system, STOP, {**os.environ, "TMPDIR": str(tmp_path)}), ours,
-                        tolerance=1e-12)
+    _check_jacobi_match(*hosts.run_ecospy(system, STOP, tmp_path), ours)
 
 
 def test_ecos_command_line_needs_the_host_environment(system, ours, tmp_path):
@@ -93,9 +95,9 @@ def test_ecos_command_line_needs_the_host_environment(system, ours, tmp_path):
 def test_proxyfmu_runs_the_plant_out_of_process(system, ours, tmp_path):
     """The plant in Ecos' proxyfmu server process: a non-Python host, so it needs the host environment."""
     hosts.ecos_binaries()
-    environment = {**os.environ, **host_environment(), "TMPDIR": str(tmp_path)}
-    times, theirs = hosts.run_ecospy(hosts.proxied(system, tmp_path / "proxied.ssp"), STOP, environment)
-    _check_jacobi_match(times, theirs, ours, tolerance=1e-12)
+    environment = {**os.environ, **host_environment()}
+    times, theirs = hosts.run_ecospy(hosts.proxied(system, tmp_path / "proxied.ssp"), STOP, tmp_path, environment)
+    _check_jacobi_match(times, theirs, ours)
 
 
 def test_host_environment_command(tmp_path):
