@@ -24,8 +24,9 @@ _DEFAULTS = dict(V_0=15_060.285, velocity_step=50.0, velocity_step_time=0.0, pre
 
 
 def _close(a, b, scale=None):
-    """Equal up to the last bits: masters represent t0 + n h differently (integer nanoseconds, running sums)."""
-    return abs(a - b) <= 1e-9 * abs(scale if scale is not None else b)
+    """Equal but for how masters represent t0 + n h: integer nanoseconds, or a running sum whose rounding
+    grows with n (about 4e-10 s after 60,000 steps of 1 ms); 1e-6 of a step is far below any real offset."""
+    return abs(a - b) <= 1e-6 * abs(scale if scale is not None else b)
 
 
 class ReferenceGenerator(Fmi2Slave):

@@ -88,6 +88,7 @@ for k in range(1, int(sys.argv[2]) + 1):
     for n, e in names.items():
         rows[n].append(simulation.get_real(e))
 simulation.terminate()
+simulation.free()
 print(json.dumps(rows))
 """
 
