@@ -168,7 +168,7 @@ def test_non_finite_input_is_discarded_naming_the_input(built_fmus, name):
         with pytest.raises(FMICallException, match=r"status 2 \(discard\)"):
             fmu.fmu.doStep(0.0, STEP)
         assert "is not finite" in fmu.log_text() and "nan" in fmu.log_text()
-        assert f"step at t = 0.0 s refused: input" in fmu.log_text()
+        assert "step at t = 0.0 s refused: input" in fmu.log_text()
 
 
 def test_invalid_design_constants_fail_initialization(built_fmus):

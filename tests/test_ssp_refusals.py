@@ -1,7 +1,5 @@
 """A malformed system is refused before any FMU is loaded, with a message naming the element at fault."""
-import shutil
 import zipfile
-from pathlib import Path
 
 import pytest
 from lxml import etree
@@ -10,18 +8,10 @@ import fmpy.fmi2
 from cosim.errors import SystemDescriptionError
 from cosim.master import run
 from cosim.ssd import NS, read_system
+from ssp_support import connection_to, edit_ssd
 
-SYSTEM = Path(__file__).resolve().parents[1] / "ssp" / "HypersonicLoop"
 
 
-@pytest.fixture
-def folder(tmp_path, built_fmus):
-    """An unpacked copy of the system with the built FMUs in resources/."""
-    target = tmp_path / "HypersonicLoop"
-    shutil.copytree(SYSTEM, target)
-    for fmu in built_fmus.values():
-        shutil.copy(fmu, target / "resources" / fmu.name)
-    return target
 
 
 @pytest.fixture
@@ -32,147 +22,139 @@ def no_fmu_loaded(monkeypatch):
     monkeypatch.setattr(fmpy.fmi2.FMU2Slave, "__init__", refuse)
 
 
-def _edit(folder, change):
-    path = folder / "SystemStructure.ssd"
-    tree = etree.parse(str(path))
-    change(tree.getroot())
-    tree.write(str(path), xml_declaration=True, encoding="UTF-8")
-    return folder
 
 
-def _connection(root, end_connector):
-    return next(c for c in root.iterfind(".//ssd:Connection", NS) if c.get("endConnector") == end_connector)
 
 
-def _refused(folder, pattern):
+def _refused(system_folder, pattern):
     with pytest.raises(SystemDescriptionError, match=pattern) as error:
-        run(folder, folder.parent / "results.csv", stop_time=0.01)
-    assert not (folder.parent / "results.csv").exists()
+        run(system_folder, system_folder.parent / "results.csv", stop_time=0.01)
+    assert not (system_folder.parent / "results.csv").exists()
     return str(error.value)
 
 
-def test_the_unchanged_system_reads(folder):
-    assert len(read_system(folder).connections) == 23
+def test_the_unchanged_system_reads(system_folder):
+    assert len(read_system(system_folder).connections) == 23
 
 
-def test_unknown_component(folder, no_fmu_loaded):
-    _edit(folder, lambda r: _connection(r, "delta_e").set("startElement", "autopilot"))
-    message = _refused(folder, r"unknown component 'autopilot'")
+def test_unknown_component(system_folder, no_fmu_loaded):
+    edit_ssd(system_folder, lambda r: connection_to(r, "plant", "delta_e").set("startElement", "autopilot"))
+    message = _refused(system_folder, r"unknown component 'autopilot'")
     assert "SystemStructure.ssd:" in message and "Connection autopilot.delta_e -> plant.delta_e" in message
 
 
-def test_unknown_connector(folder, no_fmu_loaded):
-    _edit(folder, lambda r: _connection(r, "delta_e").set("endConnector", "elevator"))
-    _refused(folder, r"Connection controller.delta_e -> plant.elevator: unknown connector 'elevator' of "
+def test_unknown_connector(system_folder, no_fmu_loaded):
+    edit_ssd(system_folder, lambda r: connection_to(r, "plant", "delta_e").set("endConnector", "elevator"))
+    _refused(system_folder, r"Connection controller.delta_e -> plant.elevator: unknown connector 'elevator' of "
                      r"component 'plant'")
 
 
-def test_dangling_connection(folder, no_fmu_loaded):
-    _edit(folder, lambda r: _connection(r, "beta_c").attrib.pop("startElement"))
-    _refused(folder, r"Connection beta_c -> plant.beta_c: dangling")
+def test_dangling_connection(system_folder, no_fmu_loaded):
+    edit_ssd(system_folder, lambda r: connection_to(r, "plant", "beta_c").attrib.pop("startElement"))
+    _refused(system_folder, r"Connection beta_c -> plant.beta_c: dangling")
 
 
-def test_duplicate_connection(folder, no_fmu_loaded):
+def test_duplicate_connection(system_folder, no_fmu_loaded):
     def duplicate(root):
-        connection = _connection(root, "beta_c")
+        connection = connection_to(root, "plant", "beta_c")
         connection.addnext(etree.fromstring(etree.tostring(connection)))
-    _edit(folder, duplicate)
-    _refused(folder, r"Connection controller.beta_c -> plant.beta_c: duplicate connection \(also at line \d+\)")
+    edit_ssd(system_folder, duplicate)
+    _refused(system_folder, r"Connection controller.beta_c -> plant.beta_c: duplicate connection \(also at line \d+\)")
 
 
-def test_input_driven_twice(folder, no_fmu_loaded):
+def test_input_driven_twice(system_folder, no_fmu_loaded):
     def second_driver(root):
-        connection = _connection(root, "beta_c")
+        connection = connection_to(root, "plant", "beta_c")
         twin = etree.fromstring(etree.tostring(connection))
         twin.set("startConnector", "delta_e")
         connection.addnext(twin)
-    _edit(folder, second_driver)
-    _refused(folder, r"Connection controller.delta_e -> plant.beta_c: input plant.beta_c is driven twice")
+    edit_ssd(system_folder, second_driver)
+    _refused(system_folder, r"Connection controller.delta_e -> plant.beta_c: input plant.beta_c is driven twice")
 
 
-def test_kind_mismatch(folder, no_fmu_loaded):
+def test_kind_mismatch(system_folder, no_fmu_loaded):
     def output_to_output(root):
-        connection = _connection(root, "beta_c")
+        connection = connection_to(root, "plant", "beta_c")
         connection.set("endElement", "reference")
         connection.set("endConnector", "V_d")
-    _edit(folder, output_to_output)
-    _refused(folder, r"Connection controller.beta_c -> reference.V_d: kind mismatch: connects output to output")
+    edit_ssd(system_folder, output_to_output)
+    _refused(system_folder, r"Connection controller.beta_c -> reference.V_d: kind mismatch: connects output to output")
 
 
-def test_type_mismatch(folder, no_fmu_loaded):
+def test_type_mismatch(system_folder, no_fmu_loaded):
     def integer_connector(root):
         for c in root.iterfind(".//ssd:Component[@name='plant']/ssd:Connectors/ssd:Connector", NS):
             if c.get("name") == "beta_c":
                 c.remove(c[0])
                 etree.SubElement(c, f"{{{NS['ssc']}}}Integer")
-    _edit(folder, integer_connector)
-    _refused(folder, r"Connection controller.beta_c -> plant.beta_c: type mismatch: Real to Integer")
+    edit_ssd(system_folder, integer_connector)
+    _refused(system_folder, r"Connection controller.beta_c -> plant.beta_c: type mismatch: Real to Integer")
 
 
-def test_unit_mismatch_without_conversion(folder, no_fmu_loaded):
+def test_unit_mismatch_without_conversion(system_folder, no_fmu_loaded):
     def ft_to_rad(root):
         for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
             if c.get("name") == "h":
                 c[0].set("unit", "rad")
-    _edit(folder, ft_to_rad)
-    _refused(folder, r"Connection plant.h -> controller.h: unit mismatch: ft to rad, and no LinearTransformation "
+    edit_ssd(system_folder, ft_to_rad)
+    _refused(system_folder, r"Connection plant.h -> controller.h: unit mismatch: ft to rad, and no LinearTransformation "
                      r"or unit conversion covers it")
 
 
-def test_missing_fmu_file(folder, no_fmu_loaded):
-    (folder / "resources" / "HypersonicPlant.fmu").unlink()
-    _refused(folder, r"Component 'plant': source 'resources/HypersonicPlant.fmu' does not exist")
+def test_missing_fmu_file(system_folder, no_fmu_loaded):
+    (system_folder / "resources" / "HypersonicPlant.fmu").unlink()
+    _refused(system_folder, r"Component 'plant': source 'resources/HypersonicPlant.fmu' does not exist")
 
 
 @pytest.mark.parametrize("source", ["../HypersonicPlant.fmu", "/etc/passwd", "resources/../../x.fmu",
                                     "file:///tmp/x.fmu"])
-def test_source_escaping_the_system_folder(folder, no_fmu_loaded, source):
+def test_source_escaping_the_system_folder(system_folder, no_fmu_loaded, source):
     def escape(root):
         root.find(".//ssd:Component[@name='plant']", NS).set("source", source)
-    _edit(folder, escape)
-    _refused(folder, rf"Component 'plant': source '{source}' escapes the system's folder or archive")
+    edit_ssd(system_folder, escape)
+    _refused(system_folder, rf"Component 'plant': source '{source}' escapes the system's folder or archive")
 
 
-def test_zip_entry_escaping_the_archive(tmp_path, folder, no_fmu_loaded):
+def test_zip_entry_escaping_the_archive(tmp_path, system_folder, no_fmu_loaded):
     archive = tmp_path / "evil.ssp"
     with zipfile.ZipFile(archive, "w") as z:
-        z.write(folder / "SystemStructure.ssd", "SystemStructure.ssd")
+        z.write(system_folder / "SystemStructure.ssd", "SystemStructure.ssd")
         z.writestr("../../outside.txt", "payload")
     with pytest.raises(SystemDescriptionError, match=r"archive entry '../../outside.txt' escapes the archive"):
         read_system(archive)
 
 
-def test_schema_violation_names_the_line(folder, no_fmu_loaded):
-    _edit(folder, lambda r: _connection(r, "beta_c").attrib.pop("endConnector"))
-    _refused(folder, r"SystemStructure.ssd:\d+: fails the SSP schema: .*endConnector")
+def test_schema_violation_names_the_line(system_folder, no_fmu_loaded):
+    edit_ssd(system_folder, lambda r: connection_to(r, "plant", "beta_c").attrib.pop("endConnector"))
+    _refused(system_folder, r"SystemStructure.ssd:\d+: fails the SSP schema: .*endConnector")
 
 
-def test_connector_the_fmu_does_not_have(folder, no_fmu_loaded):
+def test_connector_the_fmu_does_not_have(system_folder, no_fmu_loaded):
     """Checked against the model description, still before any FMU is loaded."""
     def add_connector(root):
         connectors = root.find(".//ssd:Component[@name='plant']/ssd:Connectors", NS)
         connector = etree.SubElement(connectors, f"{{{NS['ssd']}}}Connector", name="Mach_number", kind="output")
         etree.SubElement(connector, f"{{{NS['ssc']}}}Real", unit="1")
-    _edit(folder, add_connector)
-    _refused(folder, r"Connector plant.Mach_number: the FMU resources/HypersonicPlant.fmu has no variable "
+    edit_ssd(system_folder, add_connector)
+    _refused(system_folder, r"Connector plant.Mach_number: the FMU resources/HypersonicPlant.fmu has no variable "
                      r"'Mach_number'")
 
 
-def test_unknown_parameter(folder, no_fmu_loaded):
-    ssv = folder / "resources" / "plant.ssv"
+def test_unknown_parameter(system_folder, no_fmu_loaded):
+    ssv = system_folder / "resources" / "plant.ssv"
     ssv.write_text(ssv.read_text().replace('name="trim_mach"', 'name="trim_mack"'))
-    _refused(folder, r"plant.ssv:\d+: Parameter 'trim_mack': the FMU resources/HypersonicPlant.fmu has no "
+    _refused(system_folder, r"plant.ssv:\d+: Parameter 'trim_mack': the FMU resources/HypersonicPlant.fmu has no "
                      r"parameter 'trim_mack'")
 
 
-def test_algebraic_loop(folder, no_fmu_loaded):
+def test_algebraic_loop(system_folder, no_fmu_loaded):
     """Feeding the controller's command back into its own input through direct feedthrough."""
     def loop(root):
-        connection = _connection(root, "beta")
+        connection = connection_to(root, "controller", "beta")
         connection.set("startElement", "controller")
         connection.set("startConnector", "beta_c")
         for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
             if c.get("name") == "beta":
                 c[0].set("unit", "1")
-    _edit(folder, loop)
-    _refused(folder, r"algebraic loop through direct feedthrough: .*controller.beta_c")
+    edit_ssd(system_folder, loop)
+    _refused(system_folder, r"algebraic loop through direct feedthrough: .*controller.beta_c")

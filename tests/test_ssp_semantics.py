@@ -1,6 +1,4 @@
 """What the master applies from an SSD: inline and prefixed bindings, transformations, unit conversion."""
-import shutil
-from pathlib import Path
 
 import pytest
 from lxml import etree
@@ -9,30 +7,15 @@ from cosim.errors import SystemDescriptionError
 from cosim.master import run
 from cosim.results import read_results
 from cosim.ssd import NS, read_system
+from ssp_support import connection_to, edit_ssd
 
-SYSTEM = Path(__file__).resolve().parents[1] / "ssp" / "HypersonicLoop"
 SSD, SSC, SSV = (f"{{{NS[k]}}}" for k in ("ssd", "ssc", "ssv"))
 
 
-@pytest.fixture
-def folder(tmp_path, built_fmus):
-    target = tmp_path / "HypersonicLoop"
-    shutil.copytree(SYSTEM, target)
-    for fmu in built_fmus.values():
-        shutil.copy(fmu, target / "resources" / fmu.name)
-    return target
 
 
-def _edit(folder, change):
-    path = folder / "SystemStructure.ssd"
-    tree = etree.parse(str(path))
-    change(tree.getroot())
-    tree.write(str(path), xml_declaration=True, encoding="UTF-8")
 
 
-def _connection(root, end_element, end_connector):
-    return next(c for c in root.iterfind(".//ssd:Connection", NS)
-                if (c.get("endElement"), c.get("endConnector")) == (end_element, end_connector))
 
 
 def _add_unit(root, name, **base):
@@ -40,24 +23,24 @@ def _add_unit(root, name, **base):
     etree.SubElement(unit, f"{SSC}BaseUnit", {k: str(v) for k, v in base.items()})
 
 
-def test_the_ssd_folder_runs_like_the_archive(folder, tmp_path):
-    data = read_results(run(folder, tmp_path / "r.csv", stop_time=0.05).path)
+def test_the_ssd_folder_runs_like_the_archive(system_folder, tmp_path):
+    data = read_results(run(system_folder, tmp_path / "r.csv", stop_time=0.05).path)
     assert len(data["time"]) == 51 and data["plant.h"][0] == 110_000.0
 
 
-def test_linear_transformation_is_applied(folder, tmp_path):
+def test_linear_transformation_is_applied(system_folder, tmp_path):
     """h_d reaches the controller as h_d + 10 ft: its altitude error at t = 0 is -10 ft."""
     def shift(root):
-        transformation = etree.SubElement(_connection(root, "controller", "h_d"), f"{SSC}LinearTransformation")
+        transformation = etree.SubElement(connection_to(root, "controller", "h_d"), f"{SSC}LinearTransformation")
         transformation.set("factor", "1.0")
         transformation.set("offset", "10.0")
-    _edit(folder, shift)
-    data = read_results(run(folder, tmp_path / "r.csv", stop_time=0.01).path)
+    edit_ssd(system_folder, shift)
+    data = read_results(run(system_folder, tmp_path / "r.csv", stop_time=0.01).path)
     assert data["controller.e_h"][0] == -10.0
     assert data["reference.h_d"][0] == 110_000.0
 
 
-def test_inline_parameter_values_with_prefix(folder, tmp_path):
+def test_inline_parameter_values_with_prefix(system_folder, tmp_path):
     """An inline ParameterSet in a binding with prefix="plant.": only the prefixed names apply, stripped."""
     def bind(root):
         bindings = root.find(".//ssd:Component[@name='plant']/ssd:ParameterBindings", NS)
@@ -68,43 +51,43 @@ def test_inline_parameter_values_with_prefix(folder, tmp_path):
         for name, value in (("plant.dh0", "25.0"), ("other.dh0", "99.0")):
             parameter = etree.SubElement(parameters, f"{SSV}Parameter", name=name)
             etree.SubElement(parameter, f"{SSV}Real", value=value, unit="ft")
-    _edit(folder, bind)
-    data = read_results(run(folder, tmp_path / "r.csv", stop_time=0.01).path)
+    edit_ssd(system_folder, bind)
+    data = read_results(run(system_folder, tmp_path / "r.csv", stop_time=0.01).path)
     assert data["plant.h"][0] == 110_025.0
 
 
-def test_parameter_value_in_other_units_is_converted(folder, tmp_path):
-    ssv = folder / "resources" / "plant.ssv"
+def test_parameter_value_in_other_units_is_converted(system_folder, tmp_path):
+    ssv = system_folder / "resources" / "plant.ssv"
     text = ssv.read_text().replace('<ssv:Real value="110000.0" unit="ft"/>', '<ssv:Real value="33528.0" unit="m"/>')
     text = text.replace("</ssv:Units>", '<ssc:Unit name="m"><ssc:BaseUnit m="1"/></ssc:Unit></ssv:Units>')
     ssv.write_text(text)
-    data = read_results(run(folder, tmp_path / "r.csv", stop_time=0.01).path)
+    data = read_results(run(system_folder, tmp_path / "r.csv", stop_time=0.01).path)
     assert data["plant.h"][0] == pytest.approx(110_000.0, rel=1e-15)  # 33,528 m / 0.3048 m/ft
 
 
-def test_unit_conversion_between_connectors_of_one_dimension(folder):
+def test_unit_conversion_between_connectors_of_one_dimension(system_folder):
     """ft to m is a known conversion (SSP: tools convert), so the connection reads, with factor 0.3048."""
     def metres(root):
         _add_unit(root, "m", m=1)
         for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
             if c.get("name") == "h":
                 c[0].set("unit", "m")
-    _edit(folder, metres)
-    connection = next(c for c in read_system(folder).connections if c.end == ("controller", "h"))
+    edit_ssd(system_folder, metres)
+    connection = next(c for c in read_system(system_folder).connections if c.end == ("controller", "h"))
     assert (connection.factor, connection.offset) == (0.3048, 0.0)
     # but the controller FMU declares h in ft: the run is refused before any FMU is loaded
     with pytest.raises(SystemDescriptionError, match=r"Connector controller.h: unit 'm', the FMU's variable has "
                                                      r"'ft'"):
-        run(folder, folder.parent / "r.csv", stop_time=0.01)
+        run(system_folder, system_folder.parent / "r.csv", stop_time=0.01)
 
 
-def test_suppressed_unit_conversion_is_refused(folder):
+def test_suppressed_unit_conversion_is_refused(system_folder):
     def suppressed(root):
         _add_unit(root, "m", m=1)
         for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
             if c.get("name") == "h":
                 c[0].set("unit", "m")
-        _connection(root, "controller", "h").set("suppressUnitConversion", "true")
-    _edit(folder, suppressed)
+        connection_to(root, "controller", "h").set("suppressUnitConversion", "true")
+    edit_ssd(system_folder, suppressed)
     with pytest.raises(SystemDescriptionError, match=r"plant.h -> controller.h: unit mismatch: ft to m"):
-        read_system(folder)
+        read_system(system_folder)

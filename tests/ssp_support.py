@@ -1,0 +1,23 @@
+"""Editing a copy of the HypersonicLoop system for the SSP tests."""
+from pathlib import Path
+
+from lxml import etree
+
+from cosim.ssd import NS
+
+SYSTEM = Path(__file__).resolve().parents[1] / "ssp" / "HypersonicLoop"
+
+
+def edit_ssd(folder, change):
+    """Apply ``change(root)`` to ``folder``'s SystemStructure.ssd in place."""
+    path = Path(folder) / "SystemStructure.ssd"
+    tree = etree.parse(str(path))
+    change(tree.getroot())
+    tree.write(str(path), xml_declaration=True, encoding="UTF-8")
+    return folder
+
+
+def connection_to(root, end_element, end_connector):
+    """The ssd:Connection element that ends at ``end_element.end_connector``."""
+    return next(c for c in root.iterfind(".//ssd:Connection", NS)
+                if (c.get("endElement"), c.get("endConnector")) == (end_element, end_connector))
