@@ -34,7 +34,7 @@ from fmpy.logging import addLoggerProxy
 from .errors import CoSimulationError, SystemDescriptionError
 from .results import ResultWriter
 from .schedule import plan
-from .ssd import SystemDescription, read_system
+from .ssd import SystemDescription, read_system, with_units
 from .units import BASE_UNITS, Unit, conversion
 
 _STATUS = ("OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING")
@@ -117,6 +117,7 @@ class _Slave:
 
 
 def _check_connectors(system, slaves):
+    """Check every connector against its FMU; return the connections with all units known."""
     for component in system.components.values():
         slave = slaves[component.name]
         for c in component.connectors.values():
@@ -128,9 +129,41 @@ def _check_connectors(system, slaves):
                                              f"{v.causality} {v.type}")
             if c.unit is not None and v.unit is not None and c.unit != v.unit:
                 raise SystemDescriptionError(f"{c.where}: unit {c.unit!r}, the FMU's variable has {v.unit!r}")
+    connections = []
     for connection in system.connections:
         if system.components[connection.start[0]].connectors[connection.start[1]].type != "Real":
             raise SystemDescriptionError(f"{connection.where}: only Real connections are supported")
+        if connection.factor is None:  # SSP: a connector without a unit has its FMU variable's unit
+            connection = with_units(connection, *(_unit(system, slaves, *end) for end in (connection.start,
+                                                                                         connection.end)))
+        connections.append(connection)
+    return connections
+
+
+def _unit(system, slaves, component, connector):
+    name = system.components[component].connectors[connector].unit or slaves[component].variables[connector].unit
+    if name is None:
+        return Unit("", (0,) * len(BASE_UNITS))  # no unit on either side of the FMU: dimensionless
+    return system.units[name] if name in system.units else slaves[component].unit(name)
+
+
+def _checked_value(slave, name, kind, value, unit, where):
+    """(setter, value reference, value) for a parameter value; refuses what the FMU cannot take."""
+    v = slave.variables.get(name)
+    if v is None or v.causality not in ("parameter", "input") or v.variability == "constant":
+        raise SystemDescriptionError(f"{where}: the FMU of {slave.name!r} has no parameter or input {name!r}")
+    if kind is None:  # an override: typed by the variable
+        if v.type == "Integer" and not float(value).is_integer():
+            raise SystemDescriptionError(f"{where}: {value!r} is not an Integer")
+        value = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[v.type](value)
+    elif v.type != kind:
+        raise SystemDescriptionError(f"{where}: a {kind} value for the {v.type} variable {name!r}")
+    if unit is not None and v.unit is not None and unit.name != v.unit:
+        convert = conversion(unit, slave.unit(v.unit))
+        if convert is None:
+            raise SystemDescriptionError(f"{where}: unit {unit.name!r} cannot convert to the variable's {v.unit!r}")
+        value = convert[0] * value + convert[1]
+    return _SETTERS[v.type], v.valueReference, value
 
 
 def _parameter_values(system, slaves, overrides):
@@ -139,25 +172,13 @@ def _parameter_values(system, slaves, overrides):
     for component in system.components.values():
         slave = slaves[component.name]
         for p in component.parameters:
-            v = slave.variables.get(p.name)
-            if v is None or v.causality not in ("parameter", "input"):
-                raise SystemDescriptionError(f"{p.where}: the FMU {component.source} has no parameter {p.name!r}")
-            if v.type != p.type:
-                raise SystemDescriptionError(f"{p.where}: a {p.type} value for the {v.type} variable {p.name!r}")
-            value = p.value
-            if p.unit is not None and v.unit is not None and p.unit.name != v.unit:
-                convert = conversion(p.unit, slave.unit(v.unit))
-                if convert is None:
-                    raise SystemDescriptionError(f"{p.where}: unit {p.unit.name!r} cannot convert to the "
-                                                 f"variable's {v.unit!r}")
-                value = convert[0] * value + convert[1]
-            values.append((slave, _SETTERS[v.type], v.valueReference, value))
+            values.append((slave, *_checked_value(slave, p.name, p.type, p.value, p.unit, p.where)))
     for key, value in (overrides or {}).items():
         component, _, name = key.partition(".")
-        if component not in slaves or name not in slaves[component].variables:
-            raise SystemDescriptionError(f"parameter override {key!r}: no such component variable")
-        v = slaves[component].variables[name]
-        values.append((slaves[component], _SETTERS[v.type], v.valueReference, value))
+        if component not in slaves:
+            raise SystemDescriptionError(f"parameter override {key!r}: no component {component!r}")
+        values.append((slaves[component],
+                       *_checked_value(slaves[component], name, None, value, None, f"parameter override {key!r}")))
     return values
 
 
@@ -237,21 +258,23 @@ def run(system, out, stop_time=None, step=None, algorithm="gauss-seidel", parame
         raise SystemDescriptionError(f"{system.files.label}: no stop time or step size given, none in the SSD")
     if not (h > 0 and stop > system.start_time):
         raise SystemDescriptionError(f"step = {h!r} s must be > 0 and stop time {stop!r} s after the start")
-    steps = round((stop - system.start_time) / h)
     t0 = system.start_time
+    steps = round((stop - t0) / h)
+    if abs(steps * h - (stop - t0)) > 1e-9 * h * max(steps, 1):
+        raise SystemDescriptionError(f"stop time {stop!r} s is not a whole number of {h!r} s steps after "
+                                     f"{t0!r} s")
     with tempfile.TemporaryDirectory(prefix="cosim_") as workdir:
         slaves = {name: _Slave(c, system.files, workdir) for name, c in system.components.items()}
-        _check_connectors(system, slaves)
+        connections = _check_connectors(system, slaves)
         parameter_values = _parameter_values(system, slaves, parameters)
-        batches = plan(list(slaves), {n: s.model_description for n, s in slaves.items()}, system.connections,
-                       algorithm)
+        batches = plan(list(slaves), {n: s.model_description for n, s in slaves.items()}, connections, algorithm)
         try:
             for slave in slaves.values():
                 slave.instantiate()
                 _call(slave, slave.fmu.setupExperiment, t0, None, t0, stop)
             for slave, setter, vr, value in parameter_values:
                 _call(slave, getattr(slave.fmu, setter), t0, [vr], [value])
-            transfers = _Transfers(batches, slaves, system.connections)
+            transfers = _Transfers(batches, slaves, connections)
             for slave in slaves.values():
                 _call(slave, slave.fmu.enterInitializationMode, t0)
             transfers.propagate(t0)

@@ -10,7 +10,7 @@ Supported: one System of FMI 2.0 co-simulation Components; Connectors with
 ssc:Real/Integer/Boolean/String types and units; Connections between
 components, with ssc:LinearTransformation and SSP unit conversion;
 ParameterBindings with a ``source`` .ssv or inline ssd:ParameterValues (and
-``prefix``); ssd:Units; a DefaultExperiment with the step in an
+``prefix``, prepended to the names); ssd:Units; a DefaultExperiment with the step in an
 osp:FixedStepAlgorithm ``baseStepSize`` annotation. Anything else that
 changes the meaning (nested systems, signal dictionaries, parameter
 mappings, connections to the system's own connectors) is refused, not ignored.
@@ -55,9 +55,11 @@ class ParameterValue(NamedTuple):
 class Connection(NamedTuple):
     start: tuple             #: (component, connector)
     end: tuple               #: (component, connector)
-    factor: float            #: end = factor * start + offset (transformation and unit conversion)
-    offset: float
+    factor: Optional[float]  #: end = factor * start + offset: unit conversion, then transformation;
+    offset: Optional[float]  #: None until both units are known (a connector without one takes the FMU's)
     where: str
+    transformation: Optional[tuple] = None  #: (factor, offset) of an ssc:LinearTransformation
+    suppressed: bool = False                #: suppressUnitConversion
 
 
 @dataclass
@@ -78,6 +80,7 @@ class SystemDescription:
     stop_time: Optional[float]
     step_size: Optional[float]
     files: SystemSource = field(repr=False)
+    units: dict = field(default_factory=dict, repr=False)  #: the ssd:Units, by name
 
 
 def _schema(name):
@@ -123,17 +126,14 @@ def _typed(node, label, what):
 
 
 def _parameter_set(root, label, prefix, ssd_units):
-    """Parameter values of one ssv:ParameterSet element, ``prefix`` stripped from their names."""
+    """Parameter values of one ssv:ParameterSet element, ``prefix`` prepended to their names."""
     units = {**ssd_units, **_units(root, "ssv:Units/ssc:Unit")}
     values = []
     for node in root.iterfind("ssv:Parameters/ssv:Parameter", NS):
         name = node.get("name")
         where = _where(label, node, f"Parameter {name!r}")
         kind, unit, typed = _typed(node, label, f"Parameter {name!r}")
-        if prefix:
-            if not name.startswith(prefix):
-                continue  # SSP: a binding with a prefix applies only the names that carry it
-            name = name[len(prefix):]
+        name = prefix + name  # SSP 1.0: the prefix is prepended to every name of the parameter source
         try:
             value = _PARSE[kind](typed.get("value"))
         except (TypeError, ValueError):
@@ -214,9 +214,9 @@ def _connection(node, components, units, label, driven, seen):
             raise SystemDescriptionError(f"{where}: unknown connector {connector!r} of component {element!r}")
     start = components[ends[0][0]].connectors[ends[0][1]]
     end = components[ends[1][0]].connectors[ends[1][1]]
-    if start.kind not in ("output", "calculatedParameter") or end.kind != "input":
+    if start.kind != "output" or end.kind != "input":
         raise SystemDescriptionError(f"{where}: kind mismatch: connects {start.kind} to {end.kind} "
-                                     f"(an output drives an input)")
+                                     f"(an output drives an input; parameter connections are not supported)")
     if start.type != end.type:
         raise SystemDescriptionError(f"{where}: type mismatch: {start.type} to {end.type}")
     if tuple(ends) in seen:
@@ -226,21 +226,37 @@ def _connection(node, components, units, label, driven, seen):
         raise SystemDescriptionError(f"{where}: input {text.split(' -> ')[1]} is driven twice "
                                      f"(also at line {driven[ends[1]]})")
     driven[ends[1]] = node.sourceline
-    factor, offset = 1.0, 0.0
     transformation = node.find("ssc:LinearTransformation", NS)
     if transformation is not None:
         if start.type != "Real":
             raise SystemDescriptionError(f"{where}: a LinearTransformation needs Real connectors")
-        factor, offset = float(transformation.get("factor", 1.0)), float(transformation.get("offset", 0.0))
-    elif start.unit != end.unit:
-        convert = None
-        if start.unit is not None and end.unit is not None and node.get("suppressUnitConversion") != "true":
-            convert = conversion(units[start.unit], units[end.unit])
-        if convert is None:
-            raise SystemDescriptionError(f"{where}: unit mismatch: {start.unit} to {end.unit}, and no "
+        transformation = (float(transformation.get("factor", 1.0)), float(transformation.get("offset", 0.0)))
+    connection = Connection(ends[0], ends[1], None, None, where, transformation,
+                            node.get("suppressUnitConversion") in ("true", "1"))
+    if start.unit is None or end.unit is None:
+        return connection  # completed from the FMUs' units before any FMU is loaded (cosim.master)
+    return with_units(connection, units[start.unit], units[end.unit])
+
+
+def with_units(connection, start, end):
+    """``connection`` with its factor and offset for connector units ``start`` and ``end`` (Units).
+
+    SSP 1.0: the unit conversion between units of one dimension applies first (unless
+    suppressUnitConversion), the ssc:LinearTransformation after it; units of different dimensions
+    connect only through a transformation.
+    """
+    factor, offset = 1.0, 0.0
+    if start.name != end.name:
+        convert = None if connection.suppressed else conversion(start, end)
+        if convert is None and connection.transformation is None:
+            raise SystemDescriptionError(f"{connection.where}: unit mismatch: {start.name} to {end.name}, and no "
                                          f"LinearTransformation or unit conversion covers it")
-        factor, offset = convert
-    return Connection(ends[0], ends[1], factor, offset, where)
+        if convert is not None:
+            factor, offset = convert
+    if connection.transformation is not None:
+        scale, shift = connection.transformation
+        factor, offset = scale * factor, scale * offset + shift
+    return connection._replace(factor=factor, offset=offset)
 
 
 def read_system(path):
@@ -263,4 +279,4 @@ def read_system(path):
     start = float(experiment.get("startTime", 0.0)) if experiment is not None else 0.0
     stop = experiment.get("stopTime") if experiment is not None else None
     return SystemDescription(root.get("name"), components, connections, start,
-                             None if stop is None else float(stop), _step_size(root, label), files)
+                             None if stop is None else float(stop), _step_size(root, label), files, units)

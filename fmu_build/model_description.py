@@ -86,7 +86,7 @@ def complete(xml_bytes, variables):
         node = etree.SubElement(structure, "Outputs")
         for v in sorted(outputs, key=lambda v: index[v.name]):
             etree.SubElement(node, "Unknown", index=str(index[v.name]),
-                             dependencies=" ".join(str(index[d]) for d in v.depends_on))
+                             dependencies=" ".join(map(str, sorted(index[d] for d in v.depends_on))))
     initial = [v for v in variables if v.causality in ("output", "calculatedParameter")]
     if initial:
         node = etree.SubElement(structure, "InitialUnknowns")

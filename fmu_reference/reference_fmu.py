@@ -115,3 +115,4 @@ class ReferenceGenerator(Fmi2Slave):
         self._start, self._time = state["start"], state["time"]
         self._grid = None if state["grid"] is None else tuple(state["grid"])
         self._commands = None
+        self._ensure_built()  # outputs at the restored time, ready for the next get or doStep

@@ -141,17 +141,21 @@ def test_fmu_state_restore_is_bit_identical(built_fmus):
             fmu.fmu.doStep(k * STEP, STEP)
         saved = fmu.fmu.getFMUstate()
         serialized = fmu.fmu.serializeFMUstate(saved)
+        at_save = fmu.get(INPUT_NAMES + OUTPUT_NAMES)
 
         def run_on():
-            fmu.set({"h_d": 110_020.0, "V_d": 15_100.0})
             for k in range(50, 100):
                 fmu.fmu.doStep(k * STEP, STEP)
-            return fmu.get(OUTPUT_NAMES)
+            result = fmu.get(OUTPUT_NAMES)
+            fmu.set({"h_d": 110_020.0, "V_d": 15_100.0, "beta": 0.3})  # disturb inputs: restore must undo it
+            return result
 
         first = run_on()
         fmu.fmu.setFMUstate(saved)
+        assert fmu.get(INPUT_NAMES + OUTPUT_NAMES) == at_save  # inputs, weights and outputs as saved
         second = run_on()
         fmu.fmu.setFMUstate(fmu.fmu.deSerializeFMUstate(serialized))
+        assert fmu.get(INPUT_NAMES + OUTPUT_NAMES) == at_save
         third = run_on()
         fmu.fmu.freeFMUstate(saved)
     assert first == second == third
@@ -179,9 +183,10 @@ try:
     fmu.initialize()
 except Exception as error:
     print("REFUSED", error)
-print(fmu.log_text())
+print(fmu.log_text(), flush=True)
+os._exit(0)  # after fmi2Fatal no FMI call is allowed, not even the interpreter's teardown of the instance
 """
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+    result = subprocess.run([sys.executable, "-c", "import os\n" + code], capture_output=True, text=True,
                             cwd=Path(__file__).parent, timeout=120)
     assert "REFUSED fmi2EnterInitializationMode failed with status 4 (fatal)" in result.stdout
     assert "[ERROR] invalid parameters: b = 100.0 must exceed 2 delta_mu + Delta = 150" in result.stdout

@@ -174,13 +174,15 @@ def test_invalid_parameters_fail_initialization_with_reason(plant_fmu, name, val
     # pythonfmu turns the exception into fmi2Fatal; after fatal the instance must
     # not be used again, so the run happens in a subprocess that exits afterwards
     result = _run_isolated(f"""
+import os
 from fmi_support import Slave
 fmu = Slave({str(plant_fmu)!r}, parameters={{{name!r}: float({str(value)!r})}})
 try:
     fmu.initialize()
 except Exception as error:
     print("REFUSED", error)
-print(fmu.log_text())
+print(fmu.log_text(), flush=True)
+os._exit(0)  # after fmi2Fatal no FMI call is allowed, not even the interpreter's teardown of the instance
 """)
     assert result.returncode == 0, result.stderr
     assert "REFUSED fmi2EnterInitializationMode failed with status 4 (fatal)" in result.stdout

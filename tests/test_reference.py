@@ -67,3 +67,23 @@ def test_reference_fmu_equals_the_core_on_and_off_the_grid(built_fmus):
         assert fmu.get(NAMES) == [*velocity.derivatives(1000 * 1e-3), *altitude.derivatives(1000 * 1e-3)]
         fmu.fmu.doStep(1.0, 0.25)  # off the grid: the master's own times
         assert fmu.get(NAMES) == [*velocity.derivatives(1.25), *altitude.derivatives(1.25)]
+
+
+def test_reference_fmu_state_restore_then_step(built_fmus):
+    """Restore, then redo the step: how hosts use canGetAndSetFMUstate (outputs and time come back)."""
+    with Slave(built_fmus["ReferenceGenerator.fmu"]) as fmu:
+        fmu.initialize()
+        for k in range(10):
+            fmu.fmu.doStep(k * 1e-3, 1e-3)
+        saved = fmu.fmu.getFMUstate()
+        at_save = fmu.get(NAMES)
+        fmu.fmu.doStep(10e-3, 1e-3)
+        first = fmu.get(NAMES)
+        fmu.fmu.setFMUstate(saved)
+        assert fmu.get(NAMES) == at_save
+        fmu.fmu.doStep(10e-3, 1e-3)
+        assert fmu.get(NAMES) == first
+        fmu.fmu.setFMUstate(fmu.fmu.deSerializeFMUstate(fmu.fmu.serializeFMUstate(saved)))
+        fmu.fmu.doStep(10e-3, 1e-3)
+        assert fmu.get(NAMES) == first
+        fmu.fmu.freeFMUstate(saved)

@@ -26,9 +26,9 @@ def no_fmu_loaded(monkeypatch):
 
 
 
-def _refused(system_folder, pattern):
+def _refused(system_folder, pattern, stop_time=0.01):
     with pytest.raises(SystemDescriptionError, match=pattern) as error:
-        run(system_folder, system_folder.parent / "results.csv", stop_time=0.01)
+        run(system_folder, system_folder.parent / "results.csv", stop_time=stop_time)
     assert not (system_folder.parent / "results.csv").exists()
     return str(error.value)
 
@@ -143,8 +143,35 @@ def test_connector_the_fmu_does_not_have(system_folder, no_fmu_loaded):
 def test_unknown_parameter(system_folder, no_fmu_loaded):
     ssv = system_folder / "resources" / "plant.ssv"
     ssv.write_text(ssv.read_text().replace('name="trim_mach"', 'name="trim_mack"'))
-    _refused(system_folder, r"plant.ssv:\d+: Parameter 'trim_mack': the FMU resources/HypersonicPlant.fmu has no "
-                     r"parameter 'trim_mack'")
+    _refused(system_folder, r"plant.ssv:\d+: Parameter 'trim_mack': the FMU of 'plant' has no parameter or input "
+                            r"'trim_mack'")
+
+
+def test_connection_from_a_calculated_parameter(system_folder, no_fmu_loaded):
+    def from_parameter(root):
+        connectors = root.find(".//ssd:Component[@name='plant']/ssd:Connectors", NS)
+        connector = etree.SubElement(connectors, f"{{{NS['ssd']}}}Connector", name="V_trim",
+                                     kind="calculatedParameter")
+        etree.SubElement(connector, f"{{{NS['ssc']}}}Real", unit="ft/s")
+        connection_to(root, "controller", "V_d").set("startElement", "plant")
+        connection_to(root, "controller", "V_d").set("startConnector", "V_trim")
+    edit_ssd(system_folder, from_parameter)
+    _refused(system_folder, r"Connection plant.V_trim -> controller.V_d: kind mismatch: connects calculatedParameter "
+                            r"to input \(an output drives an input; parameter connections are not supported\)")
+
+
+@pytest.mark.parametrize("override, reason", [
+    ({"plant.coefficient_set": 1.5}, r"parameter override 'plant.coefficient_set': 1.5 is not an Integer"),
+    ({"plant.V": 1.0}, r"parameter override 'plant.V': the FMU of 'plant' has no parameter or input 'V'"),
+    ({"autopilot.k": 1.0}, r"parameter override 'autopilot.k': no component 'autopilot'"),
+])
+def test_bad_overrides(system_folder, no_fmu_loaded, override, reason):
+    with pytest.raises(SystemDescriptionError, match=reason):
+        run(system_folder, system_folder.parent / "results.csv", stop_time=0.01, parameters=override)
+
+
+def test_stop_time_not_on_the_step_grid(system_folder, no_fmu_loaded):
+    _refused(system_folder, r"stop time 0.0015 s is not a whole number of 0.001 s steps after 0.0 s", 0.0015)
 
 
 def test_algebraic_loop(system_folder, no_fmu_loaded):

@@ -41,16 +41,15 @@ def test_linear_transformation_is_applied(system_folder, tmp_path):
 
 
 def test_inline_parameter_values_with_prefix(system_folder, tmp_path):
-    """An inline ParameterSet in a binding with prefix="plant.": only the prefixed names apply, stripped."""
+    """An inline ParameterSet in a binding with prefix="d": SSP prepends it, so "h0" sets the plant's dh0."""
     def bind(root):
         bindings = root.find(".//ssd:Component[@name='plant']/ssd:ParameterBindings", NS)
-        binding = etree.SubElement(bindings, f"{SSD}ParameterBinding", prefix="plant.")
+        binding = etree.SubElement(bindings, f"{SSD}ParameterBinding", prefix="d")
         values = etree.SubElement(binding, f"{SSD}ParameterValues")
         parameter_set = etree.SubElement(values, f"{SSV}ParameterSet", version="1.0", name="PaperScenario")
-        parameters = etree.SubElement(parameter_set, f"{SSV}Parameters")
-        for name, value in (("plant.dh0", "25.0"), ("other.dh0", "99.0")):
-            parameter = etree.SubElement(parameters, f"{SSV}Parameter", name=name)
-            etree.SubElement(parameter, f"{SSV}Real", value=value, unit="ft")
+        parameter = etree.SubElement(etree.SubElement(parameter_set, f"{SSV}Parameters"), f"{SSV}Parameter",
+                                     name="h0")
+        etree.SubElement(parameter, f"{SSV}Real", value="25.0", unit="ft")
     edit_ssd(system_folder, bind)
     data = read_results(run(system_folder, tmp_path / "r.csv", stop_time=0.01).path)
     assert data["plant.h"][0] == 110_025.0
@@ -79,6 +78,33 @@ def test_unit_conversion_between_connectors_of_one_dimension(system_folder):
     with pytest.raises(SystemDescriptionError, match=r"Connector controller.h: unit 'm', the FMU's variable has "
                                                      r"'ft'"):
         run(system_folder, system_folder.parent / "r.csv", stop_time=0.01)
+
+
+def test_transformation_applies_after_the_unit_conversion(system_folder):
+    """SSP 1.0: ft -> m first (0.3048), then the LinearTransformation (x 2 + 1): factor 0.6096, offset 1."""
+    def metres_and_transformation(root):
+        _add_unit(root, "m", m=1)
+        for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
+            if c.get("name") == "h":
+                c[0].set("unit", "m")
+        etree.SubElement(connection_to(root, "controller", "h"), f"{SSC}LinearTransformation", factor="2.0",
+                         offset="1.0")
+    edit_ssd(system_folder, metres_and_transformation)
+    connection = next(c for c in read_system(system_folder).connections if c.end == ("controller", "h"))
+    assert (connection.factor, connection.offset) == (2.0 * 0.3048, 1.0)
+
+
+def test_connector_without_unit_takes_the_fmus(system_folder, tmp_path):
+    """SSP 1.0: a connector with no unit has its FMU variable's unit; here ft on both sides."""
+    def drop_units(root):
+        for name in ("plant", "controller"):
+            for c in root.iterfind(f".//ssd:Component[@name='{name}']/ssd:Connectors/ssd:Connector", NS):
+                if c.get("name") == "h":
+                    del c[0].attrib["unit"]
+    edit_ssd(system_folder, drop_units)
+    assert next(c for c in read_system(system_folder).connections if c.end == ("controller", "h")).factor is None
+    data = read_results(run(system_folder, tmp_path / "r.csv", stop_time=0.01).path)
+    assert data["controller.e_h"][0] == 0.0
 
 
 def test_suppressed_unit_conversion_is_refused(system_folder):
