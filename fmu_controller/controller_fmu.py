@@ -28,6 +28,9 @@ from fmu_controller.variables import (INPUTS, MEASURED_H, MEASURED_V, NETWORK_IN
 
 _TYPES = {"Real": Real, "Integer": Integer}
 _INPUT_INDEX = {v.name: i for i, v in enumerate(INPUTS)}
+# positions in the input list of each group the core takes, resolved once rather than per evaluation
+_GROUPS = tuple(tuple(_INPUT_INDEX[n] for n in names)
+                for names in (MEASURED_V, MEASURED_H, REFERENCE_V, REFERENCE_H, NETWORK_INPUTS))
 _OUTPUT_NAMES = tuple(v.name for v in OUTPUTS)
 _VECTORS = ("f_nodes", "mu_nodes", "net_centre", "net_scale")
 _VECTOR_FIELDS = {"f_nodes": "f_nodes", "mu_nodes": "mu_nodes", "net_centre": "network_centre",
@@ -120,8 +123,8 @@ class AdaptiveSlidingController(Fmi2Slave):
 
     def _grouped_inputs(self):
         values = self._inputs
-        pick = lambda names: [values[_INPUT_INDEX[n]] for n in names]  # noqa: E731
-        return ([pick(MEASURED_V), pick(MEASURED_H)], [pick(REFERENCE_V), pick(REFERENCE_H)], pick(NETWORK_INPUTS))
+        y_V, y_h, yd_V, yd_h, network = ([values[i] for i in group] for group in _GROUPS)
+        return [y_V, y_h], [yd_V, yd_h], network
 
     def _evaluate(self):
         """Outputs from the current inputs; on invalid inputs keep the last valid outputs and remember why."""

@@ -1,5 +1,8 @@
 """Test helpers that drive an FMU through fmpy's FMI 2.0 API and collect its log."""
 import shutil
+import subprocess
+import sys
+from pathlib import Path
 from ctypes import byref
 
 from fmpy import extract, read_model_description
@@ -84,3 +87,26 @@ def controller_fmu_inputs(measured, commanded, x):
 def controller_fmu_outputs(s):
     return [*s.u, s.errors[0][0], s.errors[1][0], *s.S, s.S_norm, *s.v, *s.f_a, s.mu_a, s.mu_c, float(s.sign),
             s.rho, s.u_bar]
+
+
+_INITIALIZE_CHILD = """
+import os, sys
+from fmi_support import Slave
+fmu = Slave(sys.argv[1], parameters={sys.argv[2]: float(sys.argv[3])})
+try:
+    fmu.initialize()
+except Exception as error:
+    print("REFUSED", error)
+print(fmu.log_text(), flush=True)
+os._exit(0)  # after fmi2Fatal no FMI call is allowed, not even the interpreter's teardown of the instance
+"""
+
+
+def initialize_isolated(fmu_path, name, value):
+    """Initialize ``fmu_path`` with parameter ``name`` = ``value`` in a fresh interpreter.
+
+    pythonfmu reports a Python exception at initialization as fmi2Fatal; after that the instance must
+    not be used, so the attempt runs in a subprocess that exits at once. Returns the CompletedProcess.
+    """
+    return subprocess.run([sys.executable, "-c", _INITIALIZE_CHILD, str(fmu_path), name, repr(float(value))],
+                          capture_output=True, text=True, cwd=Path(__file__).parent, timeout=120)

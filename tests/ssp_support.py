@@ -21,3 +21,9 @@ def connection_to(root, end_element, end_connector):
     """The ssd:Connection element that ends at ``end_element.end_connector``."""
     return next(c for c in root.iterfind(".//ssd:Connection", NS)
                 if (c.get("endElement"), c.get("endConnector")) == (end_element, end_connector))
+
+
+def connector(root, component, name):
+    """The ssd:Connector element ``component.name``."""
+    return next(c for c in root.iterfind(f".//ssd:Component[@name='{component}']/ssd:Connectors/ssd:Connector", NS)
+                if c.get("name") == name)

@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 
 from closed_loop.direct import controller_inputs, references
 from closed_loop.scenario import Scenario
-from fmi_support import Slave, controller_fmu_inputs, controller_fmu_outputs
+from fmi_support import Slave, controller_fmu_inputs, controller_fmu_outputs, initialize_isolated
 from fmu_controller.controller import AdaptiveSlidingController
 from fmu_controller.variables import ALL_INPUTS, INPUTS, OUTPUTS, VARIABLES
 from fmu_plant.simulation import PlantSimulation
@@ -176,17 +176,7 @@ def test_non_finite_input_is_discarded_naming_the_input(built_fmus, name):
 
 
 def test_invalid_design_constants_fail_initialization(built_fmus):
-    code = f"""
-from fmi_support import Slave, controller_fmu_inputs, controller_fmu_outputs
-fmu = Slave({str(built_fmus["AdaptiveSlidingController.fmu"])!r}, parameters={{"b": 100.0}})
-try:
-    fmu.initialize()
-except Exception as error:
-    print("REFUSED", error)
-print(fmu.log_text(), flush=True)
-os._exit(0)  # after fmi2Fatal no FMI call is allowed, not even the interpreter's teardown of the instance
-"""
-    result = subprocess.run([sys.executable, "-c", "import os\n" + code], capture_output=True, text=True,
-                            cwd=Path(__file__).parent, timeout=120)
+    result = initialize_isolated(built_fmus["AdaptiveSlidingController.fmu"], "b", 100.0)
+    assert result.returncode == 0, result.stderr
     assert "REFUSED fmi2EnterInitializationMode failed with status 4 (fatal)" in result.stdout
     assert "[ERROR] invalid parameters: b = 100.0 must exceed 2 delta_mu + Delta = 150" in result.stdout

@@ -11,7 +11,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmi_support import Slave
+from fmi_support import Slave, initialize_isolated
 from fmu_plant.simulation import PlantSimulation
 from fmu_plant.trim import trim
 from fmu_plant.variables import OUTPUTS, VARIABLES
@@ -171,19 +171,7 @@ def _run_isolated(code):
     ("max_substep", 0.0, "max_substep = 0.0 must be finite and > 0"),
 ])
 def test_invalid_parameters_fail_initialization_with_reason(plant_fmu, name, value, reason):
-    # pythonfmu turns the exception into fmi2Fatal; after fatal the instance must
-    # not be used again, so the run happens in a subprocess that exits afterwards
-    result = _run_isolated(f"""
-import os
-from fmi_support import Slave
-fmu = Slave({str(plant_fmu)!r}, parameters={{{name!r}: float({str(value)!r})}})
-try:
-    fmu.initialize()
-except Exception as error:
-    print("REFUSED", error)
-print(fmu.log_text(), flush=True)
-os._exit(0)  # after fmi2Fatal no FMI call is allowed, not even the interpreter's teardown of the instance
-""")
+    result = initialize_isolated(plant_fmu, name, value)
     assert result.returncode == 0, result.stderr
     assert "REFUSED fmi2EnterInitializationMode failed with status 4 (fatal)" in result.stdout
     assert f"[ERROR] invalid parameters: {reason}" in result.stdout

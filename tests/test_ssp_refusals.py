@@ -8,7 +8,7 @@ import fmpy.fmi2
 from cosim.errors import SystemDescriptionError
 from cosim.master import run
 from cosim.ssd import NS, read_system
-from ssp_support import connection_to, edit_ssd
+from ssp_support import connection_to, connector, edit_ssd
 
 
 
@@ -83,19 +83,16 @@ def test_kind_mismatch(system_folder, no_fmu_loaded):
 
 def test_type_mismatch(system_folder, no_fmu_loaded):
     def integer_connector(root):
-        for c in root.iterfind(".//ssd:Component[@name='plant']/ssd:Connectors/ssd:Connector", NS):
-            if c.get("name") == "beta_c":
-                c.remove(c[0])
-                etree.SubElement(c, f"{{{NS['ssc']}}}Integer")
+        c = connector(root, "plant", "beta_c")
+        c.remove(c[0])
+        etree.SubElement(c, f"{{{NS['ssc']}}}Integer")
     edit_ssd(system_folder, integer_connector)
     _refused(system_folder, r"Connection controller.beta_c -> plant.beta_c: type mismatch: Real to Integer")
 
 
 def test_unit_mismatch_without_conversion(system_folder, no_fmu_loaded):
     def ft_to_rad(root):
-        for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
-            if c.get("name") == "h":
-                c[0].set("unit", "rad")
+        connector(root, "controller", "h")[0].set("unit", "rad")
     edit_ssd(system_folder, ft_to_rad)
     _refused(system_folder, r"Connection plant.h -> controller.h: unit mismatch: ft to rad, and no LinearTransformation "
                      r"or unit conversion covers it")
@@ -180,8 +177,6 @@ def test_algebraic_loop(system_folder, no_fmu_loaded):
         connection = connection_to(root, "controller", "beta")
         connection.set("startElement", "controller")
         connection.set("startConnector", "beta_c")
-        for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
-            if c.get("name") == "beta":
-                c[0].set("unit", "1")
+        connector(root, "controller", "beta")[0].set("unit", "1")
     edit_ssd(system_folder, loop)
     _refused(system_folder, r"algebraic loop through direct feedthrough: .*controller.beta_c")

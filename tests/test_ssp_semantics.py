@@ -7,7 +7,7 @@ from cosim.errors import SystemDescriptionError
 from cosim.master import run
 from cosim.results import read_results
 from cosim.ssd import NS, read_system
-from ssp_support import connection_to, edit_ssd
+from ssp_support import connection_to, connector, edit_ssd
 
 SSD, SSC, SSV = (f"{{{NS[k]}}}" for k in ("ssd", "ssc", "ssv"))
 
@@ -68,9 +68,7 @@ def test_unit_conversion_between_connectors_of_one_dimension(system_folder):
     """ft to m is a known conversion (SSP: tools convert), so the connection reads, with factor 0.3048."""
     def metres(root):
         _add_unit(root, "m", m=1)
-        for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
-            if c.get("name") == "h":
-                c[0].set("unit", "m")
+        connector(root, "controller", "h")[0].set("unit", "m")
     edit_ssd(system_folder, metres)
     connection = next(c for c in read_system(system_folder).connections if c.end == ("controller", "h"))
     assert (connection.factor, connection.offset) == (0.3048, 0.0)
@@ -84,9 +82,7 @@ def test_transformation_applies_after_the_unit_conversion(system_folder):
     """SSP 1.0: ft -> m first (0.3048), then the LinearTransformation (x 2 + 1): factor 0.6096, offset 1."""
     def metres_and_transformation(root):
         _add_unit(root, "m", m=1)
-        for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
-            if c.get("name") == "h":
-                c[0].set("unit", "m")
+        connector(root, "controller", "h")[0].set("unit", "m")
         etree.SubElement(connection_to(root, "controller", "h"), f"{SSC}LinearTransformation", factor="2.0",
                          offset="1.0")
     edit_ssd(system_folder, metres_and_transformation)
@@ -97,10 +93,8 @@ def test_transformation_applies_after_the_unit_conversion(system_folder):
 def test_connector_without_unit_takes_the_fmus(system_folder, tmp_path):
     """SSP 1.0: a connector with no unit has its FMU variable's unit; here ft on both sides."""
     def drop_units(root):
-        for name in ("plant", "controller"):
-            for c in root.iterfind(f".//ssd:Component[@name='{name}']/ssd:Connectors/ssd:Connector", NS):
-                if c.get("name") == "h":
-                    del c[0].attrib["unit"]
+        for component in ("plant", "controller"):
+            del connector(root, component, "h")[0].attrib["unit"]
     edit_ssd(system_folder, drop_units)
     assert next(c for c in read_system(system_folder).connections if c.end == ("controller", "h")).factor is None
     data = read_results(run(system_folder, tmp_path / "r.csv", stop_time=0.01).path)
@@ -110,9 +104,7 @@ def test_connector_without_unit_takes_the_fmus(system_folder, tmp_path):
 def test_suppressed_unit_conversion_is_refused(system_folder):
     def suppressed(root):
         _add_unit(root, "m", m=1)
-        for c in root.iterfind(".//ssd:Component[@name='controller']/ssd:Connectors/ssd:Connector", NS):
-            if c.get("name") == "h":
-                c[0].set("unit", "m")
+        connector(root, "controller", "h")[0].set("unit", "m")
         connection_to(root, "controller", "h").set("suppressUnitConversion", "true")
     edit_ssd(system_folder, suppressed)
     with pytest.raises(SystemDescriptionError, match=r"plant.h -> controller.h: unit mismatch: ft to m"):
