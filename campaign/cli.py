@@ -14,6 +14,8 @@ import sys
 import tomllib
 from pathlib import Path
 
+from cosim.schedule import ALGORITHMS
+
 from .dispersions import DispersionError, draw, load_dispersions, parse_dispersions
 
 PROGRAM = "hypersonic-cosim"
@@ -31,7 +33,7 @@ def add_commands(commands):
     mc.add_argument("--scheduler", help="address of an existing Dask scheduler (default: an embedded cluster)")
     mc.add_argument("--stop-time", type=float, help="[s] (default: the SSD's)")
     mc.add_argument("--step", type=float, help="communication step [s] (default: the SSD's)")
-    mc.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    mc.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel")
     mc.add_argument("--trace-interval", type=float, default=0.02, help="[s] between trace samples (default 0.02)")
     mc.add_argument("--batch", type=int, default=20, help="runs stored per part (default 20): what an "
                                                          "interruption can lose, to be run again on resume")
@@ -44,20 +46,18 @@ def montecarlo(args):
     from .engine import run_campaign
     from .store import CampaignMismatch
     if args.runs < 1 or args.seed < 0 or args.batch < 1:
-        print(f"{PROGRAM}: refused: --runs {args.runs} and --batch {args.batch} must be >= 1, --seed {args.seed} "
-              f">= 0", file=sys.stderr)
-        return 2
+        raise SystemDescriptionError(f"--runs {args.runs} and --batch {args.batch} must be >= 1, --seed {args.seed} "
+                                     f">= 0")
     try:
         dispersions = load_dispersions(args.dispersions)
         text = args.dispersions.read_text(encoding="utf-8")
         result, _ = run_campaign(args.system, dispersions, text, args.runs, args.seed, args.out, args.workers,
                                  args.scheduler, args.stop_time, args.step, args.algorithm, args.trace_interval,
                                  flush_every=args.batch)
-    except (DispersionError, SystemDescriptionError, CampaignMismatch) as error:
-        print(f"{PROGRAM}: refused: {error}", file=sys.stderr)
-        return 2
+    except (DispersionError, CampaignMismatch) as error:
+        raise SystemDescriptionError(str(error)) from None
     except KeyboardInterrupt:
-        print(f"\n{PROGRAM}: interrupted: the finished runs are in {args.out}; the same command resumes",
+        print(f"{PROGRAM}: interrupted: the finished runs are in {args.out}; the same command resumes",
               file=sys.stderr)
         return 130
     if not args.no_figure and (args.out / "traces.parquet").exists():  # no traces: no run got past initialization

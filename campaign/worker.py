@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from cosim import CoSimulation, CoSimulationError
+from cosim.fmu import quiet_fmu_reasons
 from cosim.results import MemoryRecorder
 
 from .dispersions import draw
@@ -61,6 +62,7 @@ def _simulation(job, parameters):
             return sim
         except CoSimulationError:  # an instance left fatal (or refusing reset): load the system anew
             _drop(key)
+    quiet_fmu_reasons()  # a failed run's reason is in its row: not also on the worker's standard error
     sim = CoSimulation(job.system, job.step_size, None, job.stop_time, parameters, job.algorithm)
     _SIMULATIONS[key] = sim
     return sim

@@ -16,7 +16,15 @@ system against its FMUs), ``schedule`` (the order values travel in),
 (recording), ``cli`` (the ``hypersonic-cosim`` command).
 """
 from .errors import CoSimulationError, SystemDescriptionError
-from .results import read_results
-from .simulation import CoSimulation, simulate_ssp
 
 __all__ = ["CoSimulation", "CoSimulationError", "SystemDescriptionError", "read_results", "simulate_ssp"]
+#: imported on first use (PEP 562): ``hypersonic-cosim`` starts light, and a Ctrl-C while numpy and fmpy load
+#: reaches its handler instead of a traceback
+_LAZY = {"CoSimulation": "simulation", "simulate_ssp": "simulation", "read_results": "results"}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

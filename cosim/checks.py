@@ -56,6 +56,8 @@ def typed_value(value, kind, where):
         if isinstance(value, bool) or value in (0, 1):
             return bool(value)
         raise SystemDescriptionError(f"{where}: {value!r} is not a Boolean")
+    if isinstance(value, bool):  # Python counts True as 1: a Boolean for a number is a mistake, not a 1
+        raise SystemDescriptionError(f"{where}: {value!r} is a Boolean, not a value of the {kind} variable")
     try:
         number = float(value)
     except (TypeError, ValueError, OverflowError):
@@ -109,10 +111,22 @@ def parameter_values(system, instances, overrides):
         instance = instances[component.name]
         for p in component.parameters:
             values.append((instance, *checked_value(instance, p.name, p.type, p.value, p.unit, p.where)))
+    driven = {c.end: c for c in system.connections}
     for key, value in (overrides or {}).items():
-        component, _, name = key.partition(".")
-        if component not in instances:
-            raise SystemDescriptionError(f"parameter override {key!r}: no component {component!r}")
-        values.append((instances[component],
-                       *checked_value(instances[component], name, None, value, None, f"parameter override {key!r}")))
+        where = f"parameter override {key!r}"
+        component, name = split_name(key, instances, where)
+        if (component, name) in driven:
+            raise SystemDescriptionError(f"{where}: the input is driven by {driven[component, name].where}: a value "
+                                         f"set here would be overwritten at once")
+        values.append((instances[component], *checked_value(instances[component], name, None, value, None, where)))
     return values
+
+
+def split_name(key, components, where):
+    """(component, variable) of ``key`` = "component.variable"; a component's name may hold dots ("../x")."""
+    owners = [c for c in components if key.startswith(c + ".")]
+    if not owners:
+        raise SystemDescriptionError(f"{where}: no component {key.partition('.')[0]!r} (names are "
+                                     f"component.variable; the components: {', '.join(map(repr, components))})")
+    component = max(owners, key=len)
+    return component, key[len(component) + 1:]

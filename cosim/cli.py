@@ -8,31 +8,67 @@
 
 ``run`` exits 2 on a malformed system or option (nothing ran), 1 on an FMU
 failure during the run (the rows so far are in the results file) and 130 when
-interrupted (the rows so far kept), printing one line with the reason.
+interrupted (the rows so far kept), printing one line with the reason; 70 is a
+fault of this program (one line, please report it). No traceback reaches the
+user.
 """
 import argparse
+import signal
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
-from .errors import CoSimulationError, SystemDescriptionError
-from .results import open_writer, read_results
-from .simulation import ALGORITHMS, simulate_ssp
+from .errors import CoSimulationError, SystemDescriptionError, one_line
+from .schedule import ALGORITHMS
 
 PROGRAM = "hypersonic-cosim"
 SUFFIXES = {"arrow": ".arrows", "csv": ".csv"}
 
 
-def _progress_bar():
-    """A progress callback for a terminal, or None when stderr is not one."""
-    if not sys.stderr.isatty():
-        return None
+EXIT_REFUSED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_SOFTWARE = 2, 1, 130, 70
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, its errors in one line (argparse prints the usage first) with exit code 2."""
+
+    def error(self, message):
+        self.exit(EXIT_REFUSED, f"{PROGRAM}: refused: {self.prog}: {one_line(message)} (see --help)\n")
+
+
+class _Interruption:
+    """SIGINT during a run: a request, taken between two steps.
+
+    Raised straight from the handler, KeyboardInterrupt would land wherever Python code runs,
+    often inside a pythonfmu FMU's step (same interpreter), which turns it into fmi2Fatal and
+    a run blamed on that FMU. The handler only notes it; the progress callback, called
+    between steps, raises it there, so the results file ends on a whole step and the work
+    folder is removed. Only a third Ctrl-C raises at once (an FMU that hangs).
+    """
+
+    def __init__(self):
+        self.requested = False
+        self._previous = signal.signal(signal.SIGINT, self._handle)
+
+    def _handle(self, signum, frame):
+        if self.requested:  # a second Ctrl-C: Python's own handling again, so a third stops at once
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+        self.requested = True
+
+    def restore(self):
+        signal.signal(signal.SIGINT, self._previous)
+
+
+def _progress(interruption):
+    """The run's progress callback: a bar on a terminal's stderr; an interruption taken between steps."""
+    tty = sys.stderr.isatty()
     start = time.perf_counter()
 
     def show(k, steps):
+        if interruption.requested:
+            raise KeyboardInterrupt
+        if not tty:
+            return
         percent = 100 * k // steps
         bar = "#" * (percent // 4)
         sys.stderr.write(f"\r[{bar:<25}] {percent:3d}%  {time.perf_counter() - start:6.1f} s")
@@ -67,7 +103,7 @@ def _writable_folder(folder):
 
 
 def _parser():
-    parser = argparse.ArgumentParser(prog=PROGRAM, description=__doc__.splitlines()[0])
+    parser = _Parser(prog=PROGRAM, description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
     run = commands.add_parser("run", help="run an SSP system (.ssp, .ssd or its folder)")
     run.add_argument("system", type=Path)
@@ -126,21 +162,39 @@ def _campaign_options(args):
     return {**drawn, **dict(args.set)}
 
 
+def _kept(out):
+    """What a stopped run leaves, for its message."""
+    return f"rows so far in {out}" if out.is_file() else "no rows written"
+
+
 def _run(args):
+    from .fmu import quiet_fmu_reasons
+    from .simulation import simulate_ssp
     parameters = _campaign_options(args)
     _writable_folder(args.out)
     out = args.out / f"results{SUFFIXES[args.format]}"
+    if out.exists() and not out.is_file():
+        raise SystemDescriptionError(f"--out {str(args.out)!r}: {out.name} there is not a file; the results "
+                                     f"cannot be written")
+    quiet_fmu_reasons()  # an FMU's reason is quoted in the one line below, not also written on its own
     started = time.perf_counter()
+    interruption = _Interruption()
     try:
         written = simulate_ssp(args.system, args.start_time, args.stop_time, args.step, args.output_interval,
-                               args.outputs, parameters, args.algorithm, out, args.format, _progress_bar(),
+                               args.outputs, parameters, args.algorithm, out, args.format, _progress(interruption),
                                in_memory=False)
     except CoSimulationError as error:
-        print(f"{PROGRAM}: run stopped: {error} (rows so far in {out})", file=sys.stderr)
-        return 1
+        print(f"{PROGRAM}: run stopped: {one_line(error)} ({_kept(out)})", file=sys.stderr)
+        return EXIT_FAILED
+    except OSError as error:  # writing the results: a full disk, a vanished folder
+        print(f"{PROGRAM}: run stopped: cannot write {out}: {error.strerror or one_line(error)} ({_kept(out)})",
+              file=sys.stderr)
+        return EXIT_FAILED
     except KeyboardInterrupt:
-        print(f"\n{PROGRAM}: interrupted (rows so far in {out})", file=sys.stderr)
-        return 130
+        print(f"{_end_of_bar()}{PROGRAM}: interrupted ({_kept(out)})", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        interruption.restore()
     elapsed = time.perf_counter() - started
     simulated = written.stop_time - written.start_time
     print(f"{written.rows} rows x {len(written.signals)} signals -> {out} "
@@ -149,6 +203,9 @@ def _run(args):
 
 
 def _convert(args):
+    import numpy as np
+
+    from .results import open_writer, read_results
     try:
         rows = read_results(args.source)
     except (OSError, ValueError) as error:
@@ -163,20 +220,42 @@ def _convert(args):
     return 0
 
 
+def _end_of_bar():
+    """A line break where a progress bar may be mid-line (a terminal), else nothing: one line of message."""
+    return "\n" if sys.stderr.isatty() else ""
+
+
+def _host_env(args):
+    from .host_environment import host_environment, shell_lines
+    print(shell_lines(host_environment()))
+    return 0
+
+
+def _montecarlo(args):
+    from campaign.cli import montecarlo
+    return montecarlo(args)
+
+
 def main(argv=None):
-    args = _parser().parse_args(argv)
-    if args.command == "host-env":
-        from .host_environment import host_environment, shell_lines
-        print(shell_lines(host_environment()))
-        return 0
-    if args.command == "montecarlo":
-        from campaign.cli import montecarlo
-        return montecarlo(args)
+    """The command line; returns the exit code (every outcome, --help and refused options included)."""
     try:
-        return {"run": _run, "convert": _convert, "export-controller": _export}[args.command](args)
+        try:
+            args = _parser().parse_args(argv)
+        except SystemExit as exit_:  # --help (0) or an option refused in one line (2)
+            return exit_.code
+        command = {"run": _run, "convert": _convert, "export-controller": _export, "host-env": _host_env,
+                   "montecarlo": _montecarlo}[args.command]
+        return command(args)
     except SystemDescriptionError as error:
-        print(f"{PROGRAM}: refused: {error}", file=sys.stderr)
-        return 2
+        print(f"{PROGRAM}: refused: {one_line(error)}", file=sys.stderr)
+        return EXIT_REFUSED
+    except KeyboardInterrupt:  # before or after a run's own handling (starting up, unpacking)
+        print(f"{_end_of_bar()}{PROGRAM}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as error:  # a fault of this program, not of the input: still one line, no traceback
+        print(f"{PROGRAM}: internal error ({type(error).__name__}): {one_line(error)}; please report it with "
+              f"the command that caused it", file=sys.stderr)
+        return EXIT_SOFTWARE
 
 
 if __name__ == "__main__":

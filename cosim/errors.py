@@ -1,6 +1,11 @@
 """The master's errors. Both carry a message that names what is at fault."""
 
 
+def one_line(text):
+    """``text`` with its line breaks folded: a message is one line (lxml's and pythonfmu's may hold several)."""
+    return "; ".join(part.strip() for part in str(text).splitlines() if part.strip())
+
+
 class SystemDescriptionError(ValueError):
     """The SSP system is malformed or inconsistent with its FMUs; nothing was run.
 

@@ -25,11 +25,13 @@
   to free.
 """
 import itertools
+import logging
+import math
 import zipfile
 from ctypes import PYFUNCTYPE, byref, c_double, c_int, c_size_t, c_uint, c_void_p, cast
 from pathlib import Path
 
-from fmpy import calloc, extract, free, read_model_description
+from fmpy import calloc, extract, free, platform, read_model_description, sharedLibraryExtension
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -40,11 +42,26 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
-from .errors import CoSimulationError, SystemDescriptionError
+from .documents import parse
+from .errors import CoSimulationError, SystemDescriptionError, one_line
+from .resources import ARCHIVE_ERRORS, check_entries, read_entry
 from .units import BASE_UNITS, Unit
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 WARNING, FATAL = 1, 4
+
+#: the Python logger our FMUs also write their reasons to (standard error, unconfigured), for hosts whose FMI
+#: logger drops them; a master that receives them through FMI silences it (:func:`quiet_fmu_reasons`)
+FMU_REASONS = "hypersonic_cosim.fmu"
+
+
+def quiet_fmu_reasons():
+    """Keep this process's FMUs from writing their reasons to standard error: they reach the message already."""
+    channel = logging.getLogger(FMU_REASONS)
+    channel.propagate = False
+    if not channel.handlers:
+        channel.addHandler(logging.NullHandler())
+
 
 #: componentEnvironment -> the message list of the instance that owns it
 _LOGS = {}
@@ -69,12 +86,35 @@ def _plain(path):
     return all(c == " " or (c.isascii() and c.isprintable() and c not in "%#?") for c in str(path))
 
 
-def _unit(unit_definition):
+def _unit(unit_definition, label):
     base = unit_definition.baseUnit
     if base is None:
         return Unit(unit_definition.name, (0,) * len(BASE_UNITS))
-    return Unit(unit_definition.name, tuple(int(getattr(base, k, 0) or 0) for k in BASE_UNITS),
-                float(base.factor), float(base.offset))
+    factor, offset = float(base.factor), float(base.offset)
+    if not (math.isfinite(factor) and math.isfinite(offset)) or factor == 0.0:
+        raise SystemDescriptionError(f"{label}: unit {unit_definition.name!r} has BaseUnit factor {factor!r}, offset "
+                                     f"{offset!r}: the factor must be finite and non-zero, the offset finite")
+    return Unit(unit_definition.name, tuple(int(getattr(base, k, 0) or 0) for k in BASE_UNITS), factor, offset)
+
+
+def _model_description(archive, label):
+    """The model description of the FMU ``archive``, its archive checked first like the system's own."""
+    try:
+        with zipfile.ZipFile(archive) as fmu:
+            check_entries(fmu, label)
+            if "modelDescription.xml" not in fmu.namelist():
+                raise SystemDescriptionError(f"{label}: not an FMU: no modelDescription.xml at its root")
+            root = parse(read_entry(fmu, "modelDescription.xml", label), f"{label}: modelDescription.xml")
+    except ARCHIVE_ERRORS as error:
+        raise SystemDescriptionError(f"{label}: not an FMU (a zip archive): {one_line(error)}") from None
+    if root.get("fmiVersion") != "2.0":
+        raise SystemDescriptionError(f"{label}: the FMU declares FMI {root.get('fmiVersion')}, this master runs "
+                                     f"FMI 2.0")
+    try:
+        return read_model_description(str(archive))
+    except Exception as error:  # fmpy raises Exception, its ValidationError, lxml's and zipfile's errors
+        raise SystemDescriptionError(f"{label}: modelDescription.xml is not a valid FMI model description: "
+                                     f"{one_line(error) or type(error).__name__}") from None
 
 
 class FmuInstance:
@@ -88,28 +128,36 @@ class FmuInstance:
         The .fmu file, already copied into the run's work folder.
     unzipdir : path
         The folder to unpack it into (inside the run's work folder).
+    source : str, optional
+        Where the FMU comes from (the SSD's ``source``), for messages.
     """
 
-    def __init__(self, name, archive, unzipdir):
+    def __init__(self, name, archive, unzipdir, source=None):
         self.name = name
-        try:
-            self.model_description = read_model_description(str(archive))
-        except (zipfile.BadZipFile, KeyError, ValueError, OSError) as error:
-            raise SystemDescriptionError(f"component {name!r}: {archive.name} is not a readable FMU: "
-                                         f"{str(error).splitlines()[0] if str(error) else type(error).__name__}"
-                                         ) from None
-        md = self.model_description
-        if md.fmiVersion != "2.0":
-            raise SystemDescriptionError(f"component {name!r}: the FMU declares FMI {md.fmiVersion}, "
-                                         f"this master runs FMI 2.0")
+        label = f"component {name!r} ({source or Path(archive).name})"
+        self.model_description = md = _model_description(archive, label)
         if md.coSimulation is None:
-            raise SystemDescriptionError(f"component {name!r}: the FMU has no co-simulation interface")
-        self.unzipdir = Path(extract(str(archive), unzipdir=str(unzipdir)))
-        self.variables = {v.name: v for v in md.modelVariables}
-        self.units = {u.name: _unit(u) for u in md.unitDefinitions}
+            raise SystemDescriptionError(f"{label}: the FMU has no co-simulation interface")
+        self.units = {u.name: _unit(u, label) for u in md.unitDefinitions}
         self.pythonfmu = (md.generationTool or "").startswith("PythonFMU")
+        if self.pythonfmu and not _plain(Path(unzipdir).resolve()):
+            # pythonfmu 0.7.0 decodes only %20 in the resource URI; any other escape makes it look in a
+            # folder that does not exist and crash the host process. The folder is the run's temporary one.
+            raise SystemDescriptionError(f"{label}: a pythonfmu FMU cannot run from {str(unzipdir)!r}, under the "
+                                         f"temporary folder (only plain ASCII paths without % # ? work): set "
+                                         f"TMPDIR to such a folder")
+        self.label = label
+        try:
+            self.unzipdir = Path(extract(str(archive), unzipdir=str(unzipdir)))
+        except ARCHIVE_ERRORS as error:
+            raise SystemDescriptionError(f"{label}: cannot be unpacked: {one_line(error)}") from None
+        library = f"binaries/{platform}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+        if not (self.unzipdir / library).is_file():
+            raise SystemDescriptionError(f"{label}: no binary for this platform: the FMU has no {library}")
+        self.variables = {v.name: v for v in md.modelVariables}
         self.log = []            #: (status, message) as the FMU logged them
-        self.fmu = None
+        self.fmu = None          #: the instantiated FMU (fmpy's FMU2Slave)
+        self._library = None     #: the FMU2Slave whose library is loaded, before instantiation
         self.fatal = False
         self.initialized = False   #: out of initialization mode: fmi2Terminate is allowed
         self._environment = None
@@ -119,13 +167,20 @@ class FmuInstance:
         return self.units[name]
 
     # -- life cycle ---------------------------------------------------------
+    def load(self):
+        """Load the FMU's library (no instance yet): a binary that does not load is refused here, before any
+        FMU of the system is instantiated."""
+        if self.fmu is not None or self._library is not None:
+            return
+        md = self.model_description
+        try:
+            self._library = FMU2Slave(guid=md.guid, unzipDirectory=str(self.unzipdir),
+                                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+        except Exception as error:  # fmpy raises a bare Exception with the loader's reason
+            raise SystemDescriptionError(f"{self.label}: its binary cannot be loaded: {one_line(error)}") from None
+
     def instantiate(self):
-        if self.pythonfmu and not _plain(self.unzipdir):
-            # pythonfmu 0.7.0 decodes only %20 in the resource URI; any other escape makes it
-            # look in a folder that does not exist and crash the host process
-            raise CoSimulationError(f"{self.name}: a pythonfmu FMU cannot run from {str(self.unzipdir)!r} "
-                                    f"(only plain ASCII paths work; set TMPDIR to such a folder)",
-                                    component=self.name)
+        self.load()
         self._environment = next(_ENVIRONMENTS)
         callbacks = fmi2CallbackFunctions()
         callbacks.logger = _LOGGER
@@ -135,9 +190,7 @@ class FmuInstance:
         addLoggerProxy(byref(callbacks))  # again per instance: some other code may have replaced the proxy's logger
         _LOGS[self._environment] = self.log
         self._callbacks = callbacks  # FMI 2.0: the struct must outlive the instance
-        md = self.model_description
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(self.unzipdir),
-                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
+        self.fmu, self._library = self._library, None
         try:
             # loggingOn: pythonfmu FMUs pass their reasons to the logger only with it
             self.fmu.instantiate(callbacks=callbacks, loggingOn=True)
@@ -184,6 +237,9 @@ class FmuInstance:
 
     def release(self):
         """Terminate (where allowed) and free the instance, unload its library. Idempotent."""
+        if self._library is not None:  # loaded, never instantiated
+            self._library.freeLibrary()
+            self._library = None
         if self.fmu is None:
             return
         fmu, self.fmu = self.fmu, None

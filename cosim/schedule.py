@@ -24,6 +24,9 @@ from typing import NamedTuple
 
 from .errors import SystemDescriptionError
 
+#: the orders a communication point's gets and sets can take
+ALGORITHMS = ("gauss-seidel", "jacobi")
+
 
 class Batch(NamedTuple):
     kind: str            #: "get" or "set"
@@ -43,7 +46,7 @@ def _dependencies(model_description):
 
 def plan(components, model_descriptions, connections, algorithm="gauss-seidel"):
     """The batches of one propagation, in order; ``components`` in the SSD's order."""
-    if algorithm not in ("gauss-seidel", "jacobi"):
+    if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm {algorithm!r} is not gauss-seidel or jacobi")
     successors = defaultdict(dict)  # an ordered set: the same plan in every process, whatever the hash seed
     nodes = []

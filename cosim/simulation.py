@@ -35,15 +35,13 @@ from ctypes import c_double
 from pathlib import Path
 from typing import NamedTuple
 
-from .checks import check_connectors, parameter_values, typed_value
+from .checks import check_connectors, parameter_values, split_name, typed_value
 from .errors import SystemDescriptionError
 from .fmu import FmuInstance
 from .results import MemoryRecorder, open_writer, select_signals
-from .schedule import plan
+from .schedule import ALGORITHMS, plan
 from .ssd import SystemDescription, read_system
-from .transfers import Transfers
-
-ALGORITHMS = ("gauss-seidel", "jacobi")
+from .transfers import Transfers, signal_names
 
 
 def _time(value, what):
@@ -59,10 +57,24 @@ def _time(value, what):
 
 def _whole_steps(span, step, what):
     """The number of steps ``step`` in ``span``; refused unless it is whole and at least 1."""
+    if not math.isfinite(span / step):
+        raise SystemDescriptionError(f"{what} = {span!r} s holds no countable number of {step!r} s steps")
     count = round(span / step)
     if count < 1 or abs(count * step - span) > 1e-9 * step * count:
         raise SystemDescriptionError(f"{what} = {span!r} s is not a whole number (>= 1) of {step!r} s steps")
     return count
+
+
+def unpacked(system, workdir):
+    """{name: FmuInstance} of the system's components, copied and unpacked into ``workdir``, none instantiated.
+
+    File names come from the component's index: a component's name is data, never a path.
+    """
+    instances = {}
+    for index, (name, component) in enumerate(system.components.items()):
+        archive = system.files.copy_to(component.source, workdir / f"{index}.fmu")
+        instances[name] = FmuInstance(name, archive, workdir / str(index), component.source)
+    return instances
 
 
 class CoSimulation:
@@ -83,6 +95,10 @@ class CoSimulation:
     algorithm : str
         "gauss-seidel" (default: every input set from outputs current at t_k) or
         "jacobi" (every output read first: one step of delay through feedthrough).
+    initialize : bool
+        True (default): instantiate and initialize the FMUs now. False: stop once
+        everything is read, unpacked and checked (:attr:`signals` known, no FMU
+        loaded), for checks of one's own before :meth:`initialize`.
 
     Example
     -------
@@ -93,7 +109,7 @@ class CoSimulation:
     """
 
     def __init__(self, system, step_size=None, start_time=None, stop_time=None, parameters=None,
-                 algorithm="gauss-seidel"):
+                 algorithm="gauss-seidel", initialize=True):
         if algorithm not in ALGORITHMS:
             raise SystemDescriptionError(f"algorithm {algorithm!r} is not one of {', '.join(ALGORITHMS)}")
         self.system = system if isinstance(system, SystemDescription) else read_system(system)
@@ -103,7 +119,8 @@ class CoSimulation:
         self.instances = {}
         try:
             self._load(parameters)
-            self._initialize()
+            if initialize:
+                self.initialize()
         except BaseException:
             self.close()
             raise
@@ -122,25 +139,30 @@ class CoSimulation:
         stop = system.stop_time if stop_time is None else stop_time
         self.stop_time = None if stop is None else _time(stop, "stop time")
         self.steps = None   #: whole steps from start to stop, when a stop time is set
+        for t in (self.start_time, self.stop_time):
+            if t is not None and t + self.step_size == t:  # the time grid t0 + k h would stand still
+                raise SystemDescriptionError(f"step size = {self.step_size!r} s is below the resolution of a double "
+                                             f"at t = {t!r} s")
         if self.stop_time is not None:
             self.steps = _whole_steps(self.stop_time - self.start_time, self.step_size,
                                       f"stop time - start time ({self.stop_time!r} - {self.start_time!r})")
 
     def _load(self, overrides):
         system = self.system
-        for index, (name, component) in enumerate(system.components.items()):
-            # file names from the index: a component's name is data, never a path
-            archive = system.files.copy_to(component.source, self._workdir / f"{index}.fmu")
-            self.instances[name] = FmuInstance(name, archive, self._workdir / str(index))
+        self.instances = unpacked(system, self._workdir)
         self.connections = check_connectors(system, self.instances)
         self._parameter_values = parameter_values(system, self.instances, overrides)
         batches = plan(list(self.instances), {n: i.model_description for n, i in self.instances.items()},
                        self.connections, self.algorithm)
         self._batches = batches
+        self.signals = signal_names(batches)  #: ``component.variable`` of every output the loop reads
         self._driven = {".".join(c.end): c for c in self.connections}
 
-    def _initialize(self):
+    def initialize(self):
+        """Instantiate (where not yet), set up, set the parameters and initialize every FMU at the start time."""
         t0 = self.start_time
+        for instance in self.instances.values():  # every library loaded before any instance is made
+            instance.load()
         for instance in self.instances.values():
             if instance.fmu is None:
                 instance.instantiate()
@@ -148,7 +170,6 @@ class CoSimulation:
         for instance, setter, vr, value in self._parameter_values:
             instance.call(t0, getattr(instance.fmu, setter), [vr], [value])
         self._transfers = Transfers(self._batches, self.instances, self.connections)
-        self.signals = self._transfers.signals       #: ``component.variable`` of every output the loop reads
         for instance in self.instances.values():
             instance.call(t0, instance.fmu.enterInitializationMode)
         self._transfers.propagate(t0)
@@ -229,9 +250,9 @@ class CoSimulation:
         self._transfers.propagate(self.time)
 
     def _variable(self, name):
-        component, _, variable = name.partition(".")
-        instance = self.instances.get(component)
-        if instance is None or variable not in instance.variables:
+        component, variable = split_name(name, self.instances, repr(name))
+        instance = self.instances[component]
+        if variable not in instance.variables:
             raise SystemDescriptionError(f"{name!r} is not a variable of the system (component.variable)")
         return instance, instance.variables[variable]
 
@@ -241,7 +262,7 @@ class CoSimulation:
         self._parameter_values = parameter_values(self.system, self.instances, parameters)
         for instance in self.instances.values():
             instance.reset()
-        self._initialize()
+        self.initialize()
 
     def close(self):
         """Terminate and free every instance, remove the work folder. Idempotent."""
@@ -263,10 +284,7 @@ def check_parameters(system, parameter_sets):
     description = system if isinstance(system, SystemDescription) else read_system(system)
     workdir = Path(tempfile.mkdtemp(prefix="cosim_check_"))
     try:
-        instances = {}
-        for k, (name, component) in enumerate(description.components.items()):
-            archive = description.files.copy_to(component.source, workdir / f"{k}.fmu")
-            instances[name] = FmuInstance(name, archive, workdir / str(k))
+        instances = unpacked(description, workdir)
         for overrides in parameter_sets:
             parameter_values(description, instances, overrides)
     finally:
@@ -319,7 +337,9 @@ def simulate_ssp(system, start_time=None, stop_time=None, step_size=None, output
         Keep the rows in memory and return them (rows x (1 + outputs) float64 values);
         False streams to ``output_file`` only, in flat memory, and returns a :class:`Written`.
     """
-    with CoSimulation(system, step_size, start_time, stop_time, parameters, algorithm) as sim:
+    if output_file is None and not in_memory:
+        raise SystemDescriptionError("in_memory=False needs an output_file")
+    with CoSimulation(system, step_size, start_time, stop_time, parameters, algorithm, initialize=False) as sim:
         if sim.steps is None:
             raise SystemDescriptionError(f"{sim.system.files.label}: no stop time given and none in the SSD")
         every = _record_every(output_interval, sim.step_size)
@@ -327,10 +347,9 @@ def simulate_ssp(system, start_time=None, stop_time=None, step_size=None, output
         names = [sim.signals[i] for i in selection]
         if len(selection) == len(sim.signals):
             selection = None  # all of them, in order: no gather per row
+        sim.initialize()  # every option checked: only now is any FMU loaded
         memory = MemoryRecorder(names, 2 + sim.steps // every) if in_memory else None
         recorders = [memory] if in_memory else []
-        if output_file is None and not in_memory:
-            raise SystemDescriptionError("in_memory=False needs an output_file")
         try:
             if output_file is not None:
                 recorders.append(open_writer(output_file, names, output_format))

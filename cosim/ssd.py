@@ -15,6 +15,7 @@ osp:FixedStepAlgorithm ``baseStepSize`` annotation. Anything else that
 changes the meaning (nested systems, signal dictionaries, parameter
 mappings, connections to the system's own connectors) is refused, not ignored.
 """
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
@@ -22,7 +23,8 @@ from typing import NamedTuple
 import fmpy.ssp.ssd
 from lxml import etree
 
-from .errors import SystemDescriptionError
+from .documents import parse
+from .errors import SystemDescriptionError, one_line
 from .resources import SystemSource
 from .units import BASE_UNITS, Unit, conversion
 
@@ -87,14 +89,11 @@ def _schema(name):
 
 
 def _parse_validated(data, schema, label):
-    try:
-        root = etree.fromstring(data)
-    except etree.XMLSyntaxError as error:
-        raise SystemDescriptionError(f"{label}: not well-formed XML: {error}") from None
+    root = parse(data, label)
     checker = _schema(schema)
     if not checker.validate(root):
         first = checker.error_log[0]
-        raise SystemDescriptionError(f"{label}:{first.line}: fails the SSP schema: {first.message}")
+        raise SystemDescriptionError(f"{label}:{first.line}: fails the SSP schema: {one_line(first.message)}")
     return root
 
 
@@ -102,14 +101,39 @@ def _where(label, element, what):
     return f"{label}:{element.sourceline}: {what}"
 
 
-def _units(root, path):
+def _number(element, attribute, label, what, default=None):
+    """The finite float of ``element``'s ``attribute`` (``default`` if absent), or a refusal naming it.
+
+    The XSDs type these attributes xs:double, which admits INF and NaN: those are refused here.
+    """
+    text = element.get(attribute)
+    if text is None:
+        if default is None:
+            raise SystemDescriptionError(_where(label, element, f"{what}: attribute {attribute} is missing"))
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        raise SystemDescriptionError(_where(label, element, f"{what}: {attribute}={text!r} is not a number")) from None
+    if not math.isfinite(value):
+        raise SystemDescriptionError(_where(label, element, f"{what}: {attribute}={text!r} is not finite"))
+    return value
+
+
+def _units(root, path, label):
     """{name: Unit} of the ssc:Unit elements at ``path`` (ssd:Units or ssv:Units)."""
     units = {}
     for node in root.iterfind(path, NS):
+        name = node.get("name")
+        what = f"Unit {name!r}"
+        if name in units:
+            raise SystemDescriptionError(_where(label, node, f"{what}: duplicate unit name"))
         base = node.find("ssc:BaseUnit", NS)
         exponents = tuple(int(base.get(b, 0)) for b in BASE_UNITS)
-        units[node.get("name")] = Unit(node.get("name"), exponents, float(base.get("factor", 1.0)),
-                                       float(base.get("offset", 0.0)))
+        factor = _number(base, "factor", label, what, 1.0)
+        if factor == 0.0:  # value_SI = factor * value + offset: a zero factor maps every value to one
+            raise SystemDescriptionError(_where(label, base, f"{what}: factor 0 defines no unit"))
+        units[name] = Unit(name, exponents, factor, _number(base, "offset", label, what, 0.0))
     return units
 
 
@@ -126,11 +150,16 @@ def _typed(node, label, what):
 
 def _parameter_set(root, label, prefix, ssd_units):
     """Parameter values of one ssv:ParameterSet element, ``prefix`` prepended to their names."""
-    units = {**ssd_units, **_units(root, "ssv:Units/ssc:Unit")}
+    units = {**ssd_units, **_units(root, "ssv:Units/ssc:Unit", label)}
     values = []
+    lines = {}
     for node in root.iterfind("ssv:Parameters/ssv:Parameter", NS):
         name = node.get("name")
         where = _where(label, node, f"Parameter {name!r}")
+        if name in lines:
+            raise SystemDescriptionError(f"{where}: duplicate parameter name in one parameter set "
+                                         f"(also at line {lines[name]})")
+        lines[name] = node.sourceline
         kind, unit, typed = _typed(node, label, f"Parameter {name!r}")
         name = prefix + name  # SSP 1.0: the prefix is prepended to every name of the parameter source
         try:
@@ -165,7 +194,11 @@ def _step_size(root, label):
     for algorithm in root.iterfind("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation/osp:Algorithm/*", NS):
         if etree.QName(algorithm).localname != "FixedStepAlgorithm":
             raise SystemDescriptionError(_where(label, algorithm, "only osp:FixedStepAlgorithm is supported"))
-        return float(algorithm.get("baseStepSize"))
+        step = _number(algorithm, "baseStepSize", label, "osp:FixedStepAlgorithm")
+        if not step > 0:
+            raise SystemDescriptionError(_where(label, algorithm, f"osp:FixedStepAlgorithm: baseStepSize={step!r} "
+                                                                  f"must be > 0"))
+        return step
     return None
 
 
@@ -181,6 +214,9 @@ def _components(system, files, label, units):
             raise SystemDescriptionError(f"{where}: duplicate component name")
         if node.get("type", "application/x-fmu-sharedlibrary") != "application/x-fmu-sharedlibrary":
             raise SystemDescriptionError(f"{where}: type {node.get('type')!r} is not an FMU")
+        if node.get("implementation", "any") not in ("any", "CoSimulation"):
+            raise SystemDescriptionError(f"{where}: implementation {node.get('implementation')!r}: this master "
+                                         f"runs FMUs as co-simulation only")
         connectors = {}
         for c in node.iterfind("ssd:Connectors/ssd:Connector", NS):
             c_name = c.get("name")
@@ -229,7 +265,9 @@ def _connection(node, components, units, label, driven, seen):
     if transformation is not None:
         if start.type != "Real":
             raise SystemDescriptionError(f"{where}: a LinearTransformation needs Real connectors")
-        transformation = (float(transformation.get("factor", 1.0)), float(transformation.get("offset", 0.0)))
+        what = f"Connection {text}: LinearTransformation"
+        transformation = (_number(transformation, "factor", label, what, 1.0),
+                          _number(transformation, "offset", label, what, 0.0))
     connection = Connection(ends[0], ends[1], None, None, where, transformation,
                             node.get("suppressUnitConversion") in ("true", "1"))
     if start.unit is None or end.unit is None:
@@ -263,9 +301,12 @@ def read_system(path):
     files = SystemSource(path)
     label = files.label
     root = _parse_validated(files.read_ssd(), "SystemStructureDescription.xsd", label)
-    units = _units(root, "ssd:Units/ssc:Unit")
+    units = _units(root, "ssd:Units/ssc:Unit", label)
     system = root.find("ssd:System", NS)
     components = _components(system, files, label, units)
+    if not components:
+        raise SystemDescriptionError(_where(label, system, f"System {system.get('name')!r} has no components: "
+                                                           f"nothing to run"))
     if system.find("ssd:SignalDictionaries", NS) is not None:
         raise SystemDescriptionError(_where(label, system, "SignalDictionaries are not supported"))
     if system.find("ssd:ParameterBindings", NS) is not None:
@@ -275,7 +316,10 @@ def read_system(path):
     connections = [_connection(node, components, units, label, driven, seen)
                    for node in system.iterfind("ssd:Connections/ssd:Connection", NS)]
     experiment = root.find("ssd:DefaultExperiment", NS)
-    start = float(experiment.get("startTime", 0.0)) if experiment is not None else 0.0
-    stop = experiment.get("stopTime") if experiment is not None else None
-    return SystemDescription(root.get("name"), components, connections, start,
-                             None if stop is None else float(stop), _step_size(root, label), files, units)
+    start, stop = 0.0, None
+    if experiment is not None:
+        start = _number(experiment, "startTime", label, "DefaultExperiment", 0.0)
+        if experiment.get("stopTime") is not None:
+            stop = _number(experiment, "stopTime", label, "DefaultExperiment")
+    return SystemDescription(root.get("name"), components, connections, start, stop, _step_size(root, label),
+                             files, units)

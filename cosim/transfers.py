@@ -27,17 +27,22 @@ def _gather(sources):
     return itemgetter(*sources)
 
 
+def signal_names(batches):
+    """``component.variable`` of every output the schedule's get batches read, in their order."""
+    return tuple(f"{batch.component}.{name}" for batch in batches if batch.kind == "get" for name in batch.variables)
+
+
 class Transfers:
     """Parameters: ``batches`` from :func:`cosim.schedule.plan`, ``instances`` {component: FmuInstance},
     ``connections`` with factor and offset known (one per connected input)."""
 
     def __init__(self, batches, instances, connections):
-        signals, slices = [], []
+        signals = self.signals = signal_names(batches)  #: ``component.variable`` of every entry of ``values``
+        slices, start = [], 0
         for batch in batches:
             if batch.kind == "get":
-                slices.append((len(signals), len(batch.variables)))
-                signals += [f"{batch.component}.{name}" for name in batch.variables]
-        self.signals = tuple(signals)                 #: ``component.variable`` of every entry of ``values``
+                slices.append((start, len(batch.variables)))
+                start += len(batch.variables)
         self.index = {name: i for i, name in enumerate(signals)}
         self._store = (c_double * len(signals))()
         self.values = np.ctypeslib.as_array(self._store)  #: a numpy view of the same memory

@@ -21,12 +21,15 @@ A subclass sets ``TABLE`` (its variable table) and implements the hooks
   (a fixed parameter set after initialization, an output set, doStep before
   initialization, ...) is refused: nothing changes, the reason is logged at
   error level and written to standard error, and the next ``fmi2DoStep``
-  returns fmi2Discard quoting it. Only invalid parameters at initialization
-  raise (fmi2Fatal): the FMU cannot run with them.
+  returns fmi2Discard quoting it. Raised (fmi2Fatal), with the reason
+  logged: invalid parameters at initialization (non-finite ones in every FMU),
+  since the FMU cannot run with them, and a read of a value reference that
+  does not exist, which has no value to return.
 """
 import _ctypes
 import atexit
 import ctypes
+import logging
 import math
 import os
 import sys
@@ -38,6 +41,8 @@ from pythonfmu.enums import Fmi2Status
 
 from .table import rows
 
+#: every FMU's refusals and warnings, beside the FMI logger (one name for every FMU: a channel, not a module)
+REASONS = logging.getLogger("hypersonic_cosim.fmu")
 INSTANTIATED, INITIALIZATION, STEP_COMPLETE, STEP_FAILED, TERMINATED = (
     "instantiated", "initialization mode", "step complete", "step failed", "terminated")
 _KINDS = {"Real": Real, "Integer": Integer}
@@ -170,19 +175,21 @@ class TableSlave(Fmi2Slave):
 
     # -- reporting --------------------------------------------------------------
     def report(self, message):
-        """Log ``message`` at error level and write it to standard error.
+        """Log ``message`` at error level to the FMI logger and to Python's logger :data:`REASONS`.
 
-        pythonfmu passes log messages to the host only while debug logging is on,
-        so standard error is where a user sees them whatever the host's settings;
-        FMI 2.0 loggers take printf formats, so '%' is escaped.
+        pythonfmu passes log messages to the host only while debug logging is on;
+        :data:`REASONS`, unconfigured, writes to standard error (Python's last-resort
+        handler), where a user sees them whatever the host's settings; a host that
+        receives them through FMI (our master) silences it. FMI 2.0 loggers take
+        printf formats, so '%' is escaped.
         """
         self.log(message.replace("%", "%%"), Fmi2Status.error)
-        print(f"{self.instance_name}: {message}", file=sys.stderr)
+        REASONS.error("%s: %s", self.instance_name, message)
 
     def warn(self, message):
-        """Log ``message`` at warning level (and to standard error): the call goes on."""
+        """Log ``message`` at warning level (and to :data:`REASONS`): the call goes on."""
         self.log(message.replace("%", "%%"), Fmi2Status.warning)
-        print(f"{self.instance_name}: warning: {message}", file=sys.stderr)
+        REASONS.warning("%s: warning: %s", self.instance_name, message)
 
     def refuse(self, message):
         """Refuse a call that pythonfmu cannot fail: log why; the next doStep returns fmi2Discard."""
@@ -234,8 +241,9 @@ class TableSlave(Fmi2Slave):
         return lambda: [cast(self._value(vr)) for vr in numbers]
 
     def _failed_read(self, problem, count):
-        self.refuse(problem)
-        return [math.nan] * count
+        # no value to return: a NaN with status OK would be a silent NaN, so this raises (fmi2Fatal)
+        self.report(problem)
+        raise ValueError(problem)
 
     def _compile_write(self, vrs, kind, call):
         slots = []
@@ -245,8 +253,8 @@ class TableSlave(Fmi2Slave):
                 return lambda values: self.refuse(problem)
             row, where, _ = slot
             if (row.causality, row.fmi_variability) not in _SETTABLE:
-                return lambda values, row=row: self.refuse(f"{call}: {row.name!r} is a {row.causality} and "
-                                                           f"cannot be set")
+                return lambda values, row=row: self.refuse(f"{call}: {row.name!r} (causality {row.causality}, "
+                                                           f"variability {row.fmi_variability}) cannot be set")
             slots.append(slot)
         allowed = set.intersection(*(set(_SETTABLE[(r.causality, r.fmi_variability)]) for r, _, _ in slots))
         names = ", ".join(r.name for r, _, _ in slots[:3]) + (", ..." if len(slots) > 3 else "")
@@ -331,22 +339,42 @@ class TableSlave(Fmi2Slave):
     def enter_initialization_mode(self):
         if self._in("fmi2EnterInitializationMode", INSTANTIATED):
             self.mode = INITIALIZATION
+            self._check_finite_parameters()
             self.initialize()
 
     def exit_initialization_mode(self):
         if self._in("fmi2ExitInitializationMode", INITIALIZATION):
+            self._check_finite_parameters()
             self.initialize()  # parameters may have changed in initialization mode
             self.refresh()
             self.mode = STEP_COMPLETE
+
+    def _check_finite_parameters(self):
+        """Every FMU, whatever its core checks: a NaN or infinite parameter cannot initialize (fmi2Fatal)."""
+        for name, value in self.parameters.items():
+            if isinstance(value, float) and not math.isfinite(value):
+                self.report(f"invalid parameters: {name} = {value!r} is not finite")
+                raise ValueError(f"{name} = {value!r} is not finite")
 
     def do_step(self, current_time, step_size):
         if (self.mode != STEP_COMPLETE or self.refusal is not None or not 0.0 < step_size < math.inf
                 or not math.isfinite(current_time)):
             return self._refused_step(current_time, step_size)
+        if not math.isfinite(sum(self.inputs)) and self._non_finite_input(current_time):
+            return False  # one test per step in the usual case (a finite sum overflowing only costs the look)
         if not self.step(current_time, step_size):
             self.mode = STEP_FAILED
             return False
         return True
+
+    def _non_finite_input(self, current_time):
+        """Every FMU, whatever its core uses: a NaN or infinite input refuses the step (True, reason logged)."""
+        for row, value in zip(rows(self.TABLE, "input"), self.inputs):
+            if not math.isfinite(value):
+                self.report(f"step at t = {current_time!r} s refused: input {row.name} = {value!r} is not finite")
+                self.mode = STEP_FAILED
+                return True
+        return False
 
     def _refused_step(self, current_time, step_size):
         """Why this doStep cannot be taken, logged; fmi2Discard."""

@@ -160,7 +160,8 @@ def test_descent_below_ground_is_discarded_with_reason(plant_fmu):
 
 @pytest.mark.parametrize("name, value, reason", [
     ("mass", 0.0, "mass = 0.0 must be finite and > 0"),
-    ("engine_frequency", math.nan, "engine_frequency = nan must be finite and > 0"),
+    ("engine_frequency", -1.0, "engine_frequency = -1.0 must be finite and > 0"),  # NaN: every FMU, at init
+    ("engine_damping", math.nan, "engine_damping = nan is not finite"),
     ("coefficient_set", 7, "coefficient_set = 7 is not one of 0..1"),
     ("dV0", -20_000.0, "initial state: V = -4939.715 ft/s must be > 0"),
     ("max_substep", 0.0, "max_substep = 0.0 must be finite and > 0"),
