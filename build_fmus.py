@@ -4,11 +4,16 @@ Each FMU is built by pythonfmu from its package's adapter (the controller by
 the exporter, from its description file), its model description completed
 from the package's variable table, and validated by fmpy; the build fails on
 any validation problem and on a model-core parameter the table does not expose.
+The native plant (HypersonicPlantNative.fmu, Model Exchange and Co-Simulation)
+is a source FMU compiled here with cmake and the C compiler (fmu_build.native_fmu),
+its model description written from the plant's table by the same step; the
+system HypersonicLoopNative.ssp is the closed loop with it in the plant's place.
 """
 import argparse
 from pathlib import Path
 
 from fmu_build.export import export_controller
+from fmu_build.native_fmu import build_native_plant
 from fmu_build.package import build_fmu, check_exposed, pack_system
 from fmu_controller.description import DESCRIPTIONS
 from fmu_masses import variables as masses_variables
@@ -27,6 +32,8 @@ CONTROLLER = DESCRIPTIONS / "winged_cone.toml"
 #: The second system of the paper's class: the coupled masses, their exported controller, two references.
 MASSES_SYSTEM = ROOT / "ssp" / "CoupledMasses"
 MASSES_CONTROLLER = DESCRIPTIONS / "coupled_masses.toml"
+#: The closed loop with the native plant FMU: its own SSD (the plant's source), HypersonicLoop's parameter sets.
+NATIVE_SYSTEM = ROOT / "ssp" / "HypersonicLoopNative"
 
 #: (model name, package, its adapter module, the package's variable table, the core's parameter record)
 FMUS = (
@@ -45,13 +52,16 @@ def build(out):
                                          [ROOT / package], variables, out)
     built["AdaptiveSlidingController.fmu"] = export_controller(CONTROLLER, out)
     built["MassesController.fmu"] = export_controller(MASSES_CONTROLLER, out)
+    built["HypersonicPlantNative.fmu"] = build_native_plant(out)
     for fmu in built.values():
         print(f"built {fmu} (fmpy validate: no problems)")
-    systems = ((SYSTEM, ("HypersonicPlant", "ReferenceGenerator", "AdaptiveSlidingController")),
-               (MASSES_SYSTEM, ("CoupledMasses", "ReferenceGenerator", "MassesController")))
-    for folder, names in systems:
+    systems = ((SYSTEM, ("HypersonicPlant", "ReferenceGenerator", "AdaptiveSlidingController"), None),
+               (MASSES_SYSTEM, ("CoupledMasses", "ReferenceGenerator", "MassesController"), None),
+               (NATIVE_SYSTEM, ("HypersonicPlantNative", "ReferenceGenerator", "AdaptiveSlidingController"),
+                SYSTEM / "resources"))
+    for folder, names, resources in systems:
         fmus = [built[f"{name}.fmu"] for name in names]
-        print(f"packed {pack_system(folder, fmus, Path(out) / (folder.name + '.ssp'))}")
+        print(f"packed {pack_system(folder, fmus, Path(out) / (folder.name + '.ssp'), resources)}")
     return built
 
 

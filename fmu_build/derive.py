@@ -11,7 +11,8 @@ What is derived, from the one source :func:`fmu_plant.dynamics.rates` (F):
   (inputs do not appear in them: V has relative degree 3, h relative degree 4);
 * the input-output form [V''' ; h''''] = f(x) + B(x) u: f is the third/fourth
   Lie derivative at u = 0, B its (constant in u) Jacobian with respect to u;
-* the Jacobians dF/dx and dF/du of the linearisation.
+* the Jacobians dF/dx and dF/du of the linearisation;
+* F itself, for the native plant's C (:mod:`fmu_build.derive_c`).
 """
 import sys
 import types
@@ -65,6 +66,7 @@ def derive(coefficient_set):
                    + [sympy.diff(e, ui) for e in top for ui in u],
         "jacobians": [sympy.diff(fi, xi) for fi in field for xi in x]
                      + [sympy.diff(fi, ui) for fi in field for ui in u],
+        "rates": list(field),  # the native plant's C (fmu_build.derive_c); the Python core has dynamics.rates
     }
 
 

@@ -54,8 +54,14 @@ def _insert_in_order(root, node):
     root.append(node)
 
 
-def complete(xml_bytes, variables):
-    """The completed model description (bytes) for pythonfmu's ``xml_bytes`` and the table ``variables``."""
+def complete(xml_bytes, variables, derivatives=None):
+    """The completed model description (bytes) for pythonfmu's ``xml_bytes`` and the table ``variables``.
+
+    ``derivatives`` {variable: state}, for a Model Exchange FMU (the native plant): each such variable is
+    declared the derivative of its state and listed in ModelStructure's Derivatives (depending on every
+    state and on the inputs its row's ``depends_on`` names) and in the InitialUnknowns.
+    """
+    derivatives = derivatives or {}
     root = etree.fromstring(xml_bytes)
     table = {v.name: v for v in variables}
     scalars = root.find("ModelVariables").findall("ScalarVariable")
@@ -79,6 +85,8 @@ def complete(xml_bytes, variables):
             typed.set("start", _number(row.start))
         elif "start" in typed.attrib:
             raise ValueError(f"variable {row.name}: pythonfmu wrote a start value the table does not have")
+        if row.name in derivatives:
+            typed.set("derivative", str(index[derivatives[row.name]]))
         if typed.tag == "Real":
             typed.set("unit", row.unit)
             if unit.display:
@@ -98,7 +106,13 @@ def complete(xml_bytes, variables):
         for v in sorted(outputs, key=lambda v: index[v.name]):
             etree.SubElement(node, "Unknown", index=str(index[v.name]),
                              dependencies=" ".join(map(str, sorted(index[d] for d in v.depends_on))))
-    initial = [v for v in variables if v.causality in ("output", "calculatedParameter")]
+    if derivatives:
+        node = etree.SubElement(structure, "Derivatives")
+        states = sorted(index[s] for s in derivatives.values())
+        for v in sorted((table[d] for d in derivatives), key=lambda v: index[v.name]):
+            etree.SubElement(node, "Unknown", index=str(index[v.name]),
+                             dependencies=" ".join(map(str, sorted(states + [index[d] for d in v.depends_on]))))
+    initial = [v for v in variables if v.causality in ("output", "calculatedParameter") or v.name in derivatives]
     if initial:
         node = etree.SubElement(structure, "InitialUnknowns")
         for v in sorted(initial, key=lambda v: index[v.name]):

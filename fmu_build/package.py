@@ -84,13 +84,15 @@ def build_fmu(name, package, body, project_files, variables, destination):
     return fmu
 
 
-def pack_system(system_folder, fmus, destination):
-    """Pack the runnable .ssp: ``system_folder``'s SystemStructure.ssd at the root, its resources/
-    (parameter sets) and the built ``fmus`` under resources/. Returns the archive's path."""
+def pack_system(system_folder, fmus, destination, resources=None):
+    """Pack the runnable .ssp: ``system_folder``'s SystemStructure.ssd at the root, the parameter sets of
+    ``resources`` (default: the system's resources/ folder) and the built ``fmus`` under resources/.
+    Returns the archive's path."""
     system_folder, destination = Path(system_folder), Path(destination)
+    resources = Path(resources) if resources is not None else system_folder / "resources"
     with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.write(system_folder / "SystemStructure.ssd", "SystemStructure.ssd")
-        for resource in sorted((system_folder / "resources").iterdir()):
+        for resource in sorted(resources.iterdir()):
             archive.write(resource, f"resources/{resource.name}")
         for fmu in fmus:
             archive.write(fmu, f"resources/{Path(fmu).name}")

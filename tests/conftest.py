@@ -6,6 +6,7 @@ from multiprocessing import get_context
 import pytest
 
 import build_fmus
+from cosim import simulate_ssp
 from loop_cases import CASES, run_case
 from ssp_support import SYSTEM
 
@@ -19,6 +20,12 @@ def built_fmus(tmp_path_factory):
 @pytest.fixture(scope="session")
 def plant_fmu(built_fmus):
     return built_fmus["HypersonicPlant.fmu"]
+
+
+@pytest.fixture(scope="session")
+def paper_run(built_fmus):
+    """The seed's 60 s scenario through the three FMUs (HypersonicLoop.ssp), stop time and step from the SSD."""
+    return simulate_ssp(built_fmus["HypersonicPlant.fmu"].with_name("HypersonicLoop.ssp"))
 
 
 @pytest.fixture(scope="session")

@@ -24,12 +24,6 @@ def system(built_fmus):
     return next(iter(built_fmus.values())).with_name("HypersonicLoop.ssp")
 
 
-@pytest.fixture(scope="module")
-def paper_run(system):
-    """The seed's 60 s scenario through the three FMUs, stop time and step from the SSD."""
-    return simulate_ssp(system)
-
-
 def test_paper_scenario_through_the_fmus_meets_the_spec(paper_run):
     data = paper_run
     assert len(data) == 60_001 and data["time"][-1] == 60.0 and data.dtype.names[0] == "time"
