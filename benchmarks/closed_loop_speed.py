@@ -1,10 +1,11 @@
-"""Per-step cost of the paper scenario through the master, against the direct loop and an earlier master.
+"""Per-step cost of the paper scenario through the master: pythonfmu and native plant, direct loop, an earlier master.
 
     .venv/bin/python benchmarks/closed_loop_speed.py [--stop-time 60] [--repeat 3] [--baseline c924460]
 
 In one run, interleaved (one of each per round, ``--repeat`` rounds, best of
 each kept): the master (three FMUs, Gauss-Seidel and Jacobi, every output
-recorded at every step into the default results file), the direct loop over
+recorded at every step into the default results file), the same master with
+the native plant FMU in the plant's place (HypersonicLoopNative.ssp), the direct loop over
 the same cores, and the master of the baseline commit, checked out and built
 into a temporary folder (its own cores and FMUs, this environment's
 packages), recording as it did (CSV). Each run is a fresh process; its cost
@@ -21,6 +22,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEM = ROOT / "build" / "HypersonicLoop.ssp"
+NATIVE_SYSTEM = ROOT / "build" / "HypersonicLoopNative.ssp"
 
 MASTER = """
 import json, sys, time
@@ -76,6 +78,8 @@ def main(argv=None):
         work = Path(work)
         runs = {"master, Gauss-Seidel": (MASTER, (SYSTEM, args.stop_time, "gauss-seidel", work / "gs.arrows"), ROOT),
                 "master, Jacobi": (MASTER, (SYSTEM, args.stop_time, "jacobi", work / "jacobi.arrows"), ROOT),
+                "master, Gauss-Seidel, native plant": (
+                    MASTER, (NATIVE_SYSTEM, args.stop_time, "gauss-seidel", work / "native.arrows"), ROOT),
                 "direct loop (same cores)": (DIRECT, (args.stop_time,), ROOT)}
         try:
             if args.baseline:
@@ -96,6 +100,8 @@ def main(argv=None):
     print(f"{'':48s} {'us/step':>8s} {'RTF':>6s} {'/direct':>8s}")
     for name, cost in us.items():
         print(f"{name:48s} {cost:8.1f} {1e6 / cost / 1e3:6.2f} {cost / direct:8.2f}")
+    print(f"per-step cost, pythonfmu plant / native plant (Gauss-Seidel): "
+          f"{us['master, Gauss-Seidel'] / us['master, Gauss-Seidel, native plant']:.2f}")
     if args.baseline:
         old = us[f"master of {args.baseline}, Gauss-Seidel (CSV)"]
         print(f"speed-up of the master over {args.baseline}: {old / us['master, Gauss-Seidel']:.2f} (Gauss-Seidel)")

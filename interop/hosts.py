@@ -145,6 +145,54 @@ def run_ecos_cli(system, stop, folder):
                          for s in ("plant.h", "plant.V")}
 
 
+LIBCOSIM_FMU = r"""
+import json, sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimObserver import CosimObserver
+from libcosimpy.CosimSlave import CosimLocalSlave
+from libcosimpy.CosimLogging import log_output_level, CosimLogLevel
+log_output_level(CosimLogLevel.WARNING)
+execution = CosimExecution.from_step_size(1_000_000)  # 1 ms in nanoseconds
+index = execution.add_local_slave(CosimLocalSlave(fmu_path=sys.argv[1], instance_name="plant"))
+vr = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+for name, value in json.loads(sys.argv[3]).items():
+    execution.real_initial_value(index, vr[name], value)
+observer = CosimObserver.create_last_value()
+execution.add_observer(observer)
+names = sys.argv[4].split(",")
+rows = {"time": []} | {n: [] for n in names}
+for k in range(1, int(sys.argv[2]) + 1):
+    assert execution.simulate_until(k * 100_000_000), "simulate failed"
+    rows["time"].append(k * 0.1)
+    for n in names:
+        rows[n].append(observer.last_real_values(index, [vr[n]])[0])
+print(json.dumps(rows))
+"""
+
+
+def run_libcosim_fmu(fmu, stop, inputs, names, folder):
+    """libcosim on one FMU alone (1 ms steps, ``inputs`` {name: value} as initial values), in a process whose
+    environment is what `env -i` leaves (no LD_PRELOAD, PYTHONHOME, PYTHONPATH): the values of ``names``."""
+    return _json_line(python(LIBCOSIM_FMU, fmu, round(stop / SAMPLE), json.dumps(inputs), ",".join(names),
+                             env=bare_environment(folder), cwd=folder))
+
+
+def run_ecos_cli_fmu(fmu, stop, folder, names):
+    """The ``ecos`` command line on one FMU alone (1 ms steps, start values as inputs) with the bare
+    environment (no LD_PRELOAD, PYTHONHOME, PYTHONPATH): the values of ``names`` (6 decimals) every 0.1 s."""
+    command = [str(ecos_binaries() / "ecos"), "simulate", "--path", str(fmu), "--stepSize", "0.001",
+               "--stopTime", repr(stop + 5e-4), "--noParallel"]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=folder,
+                          env=bare_environment(folder))
+    if done.returncode != 0:
+        raise RuntimeError(f"ecos exit {done.returncode}: {done.stdout[-2000:]} {done.stderr[-2000:]}")
+    with (Path(folder) / f"{Path(fmu).stem}.csv").open() as handle:
+        rows = list(csv.DictReader(handle, skipinitialspace=True))
+    times = np.array([float(r["time"]) for r in rows])
+    keep = np.isclose(np.remainder(times + 1e-9, SAMPLE), 0.0, atol=1e-6) & (times > 0.05)
+    return times[keep], {n: np.array([float(r[f"instance::{n}[REAL]"]) for r in rows])[keep] for n in names}
+
+
 def container_description(system):
     """fmucontainer's CSV: the three FMUs, the SSD's connections, the compared signals exposed."""
     description = read_system(system)

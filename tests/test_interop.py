@@ -10,14 +10,17 @@ import csv
 import os
 import subprocess
 
+import numpy as np
 import pytest
 
 from cosim import simulate_ssp
 from cosim.host_environment import host_environment
+from fmu_plant.configuration import PlantConfiguration
 from interop import hosts
 
 STOP = 2.0
-FMUS = ["HypersonicPlant.fmu", "AdaptiveSlidingController.fmu", "ReferenceGenerator.fmu"]
+NATIVE = "HypersonicPlantNative.fmu"
+FMUS = ["HypersonicPlant.fmu", "AdaptiveSlidingController.fmu", "ReferenceGenerator.fmu", NATIVE]
 
 
 @pytest.fixture(scope="module")
@@ -115,3 +118,45 @@ def test_host_environment_command(tmp_path):
     lines = dict(line.removeprefix("export ").split("=", 1) for line in done.stdout.splitlines())
     assert set(lines) == {"LD_PRELOAD", "PYTHONHOME", "PYTHONPATH"}
     assert lines["LD_PRELOAD"].rsplit("/", 1)[1].startswith("libpython3") and os.path.exists(lines["LD_PRELOAD"])
+
+
+def _python_plant(inputs, names):
+    """The Python core stepped at 1 ms with ``inputs`` (beta_c, delta_e) held, sampled like the hosts."""
+    _, core = PlantConfiguration().start()
+    index = [("V", "gamma", "h", "alpha").index(n) for n in names]
+    samples = {n: [] for n in names}
+    for k in range(1, round(STOP / 1e-3) + 1):
+        core.step(inputs, 1e-3)
+        if k % 100 == 0:
+            for n, i in zip(names, index):
+                samples[n].append(core.state[i])
+    return {n: np.array(v) for n, v in samples.items()}
+
+
+def test_libcosim_runs_the_native_plant_with_no_python_environment(built_fmus, tmp_path):
+    """The native plant alone, a throttle step as its input, in a process that has no LD_PRELOAD, PYTHONHOME
+    or PYTHONPATH: the Python core's trajectory to rounding level (libcosim's steps come from its nanosecond
+    clock, and the C rounds differently: 1e-12 of each signal's largest magnitude)."""
+    _needs("libcosimpy")
+    assert not {"LD_PRELOAD", "PYTHONHOME", "PYTHONPATH"} & set(hosts.bare_environment(tmp_path))
+    point, _ = PlantConfiguration().start()
+    inputs = (point.inputs[0] + 0.02, point.inputs[1])
+    names = ["V", "h", "alpha"]
+    times, theirs = hosts.run_libcosim_fmu(built_fmus[NATIVE], STOP, {"beta_c": inputs[0]}, names, tmp_path)
+    expected = _python_plant(inputs, names)
+    assert len(times) == round(STOP / hosts.SAMPLE)
+    for n in names:
+        assert np.max(np.abs(theirs[n] - expected[n])) <= 1e-12 * np.max(np.abs(expected[n])), n
+    assert theirs["h"][-1] - point.state[2] > 0.01  # the step moved it
+
+
+def test_ecos_command_line_runs_the_native_plant_with_no_python_environment(built_fmus, tmp_path):
+    """The ``ecos`` CLI on the native plant alone (its start values as inputs: the trim) with the bare
+    environment, where every pythonfmu FMU crashes it (test above): it holds the trim, to the CSV's 6 decimals."""
+    _needs("ecospy")
+    point, _ = PlantConfiguration().start()
+    names = ["V", "h", "alpha"]
+    times, theirs = hosts.run_ecos_cli_fmu(built_fmus[NATIVE], STOP, tmp_path, names)
+    expected = _python_plant(point.inputs, names)
+    assert len(times) == round(STOP / hosts.SAMPLE)
+    assert all(np.max(np.abs(theirs[n] - expected[n])) <= 5e-7 for n in names)
