@@ -27,6 +27,7 @@
 import itertools
 import logging
 import math
+import os
 import zipfile
 from ctypes import PYFUNCTYPE, byref, c_double, c_int, c_size_t, c_uint, c_void_p, cast
 from pathlib import Path
@@ -107,9 +108,10 @@ def _model_description(archive, label):
             root = parse(read_entry(fmu, "modelDescription.xml", label), f"{label}: modelDescription.xml")
     except ARCHIVE_ERRORS as error:
         raise SystemDescriptionError(f"{label}: not an FMU (a zip archive): {one_line(error)}") from None
-    if root.get("fmiVersion") != "2.0":
-        raise SystemDescriptionError(f"{label}: the FMU declares FMI {root.get('fmiVersion')}, this master runs "
-                                     f"FMI 2.0")
+    version = root.get("fmiVersion")
+    if version != "2.0":
+        declared = "no fmiVersion" if version is None else f"fmiVersion {version!r}"
+        raise SystemDescriptionError(f"{label}: the FMU declares {declared}, this master runs FMI 2.0")
     try:
         return read_model_description(str(archive))
     except Exception as error:  # fmpy raises Exception, its ValidationError, lxml's and zipfile's errors
@@ -173,11 +175,14 @@ class FmuInstance:
         if self.fmu is not None or self._library is not None:
             return
         md = self.model_description
+        cwd = os.getcwd()
         try:
             self._library = FMU2Slave(guid=md.guid, unzipDirectory=str(self.unzipdir),
                                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName=self.name)
         except Exception as error:  # fmpy raises a bare Exception with the loader's reason
             raise SystemDescriptionError(f"{self.label}: its binary cannot be loaded: {one_line(error)}") from None
+        finally:
+            os.chdir(cwd)  # fmpy 0.3.32 loads from the binaries folder and, if loading fails, stays there
 
     def instantiate(self):
         self.load()

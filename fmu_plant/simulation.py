@@ -19,6 +19,8 @@ DEFAULT_ALPHA_LIMIT = math.radians(10.0)
 #: Default largest internal RK4 step [s]: well below the engine's 1/w_n = 0.2 s and
 #: the short-period's 1/0.83 s (error against a 1e-10 solve: see tests).
 DEFAULT_MAX_SUBSTEP = 1e-3
+#: most substeps one communication step may take: a longer step is refused, not run for hours
+MAX_SUBSTEPS = 10**9
 
 
 def _stage(x, k, c):
@@ -111,7 +113,10 @@ class PlantSimulation:
             raise InvalidInputError(f"step size = {dt!r} s must be finite and > 0")
         throttle = applied_throttle(float(inputs[0]), self.actuators)  # plain floats: numpy scalars are slow here
         command = float(inputs[1])
-        substeps = math.ceil(dt / self.max_substep - 1e-9)
+        if dt > MAX_SUBSTEPS * self.max_substep:
+            raise InvalidInputError(f"step size = {dt!r} s needs more than {MAX_SUBSTEPS:.0e} substeps of max_substep "
+                                    f"= {self.max_substep!r} s")
+        substeps = max(1, math.ceil(dt / self.max_substep - 1e-9))  # the 1e-9: dt = n max_substep is n, not n + 1
         h = dt / substeps
         x, elevator = self.state, self.elevator
         if elevator is None:

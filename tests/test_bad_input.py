@@ -335,9 +335,11 @@ FMU_CASES = {
     "not a zip": (lambda fmu: fmu.write_bytes(b"an FMU? no: plain bytes"), "not an FMU (a zip archive)"),
     "no modelDescription.xml": (_without("modelDescription.xml"), "not an FMU: no modelDescription.xml at its root"),
     "FMI 3.0": (_model_description(lambda x: x.replace(b'fmiVersion="2.0"', b'fmiVersion="3.0"')),
-                "the FMU declares FMI 3.0, this master runs FMI 2.0"),
+                "the FMU declares fmiVersion '3.0', this master runs FMI 2.0"),
     "FMI 1.0": (_model_description(lambda x: x.replace(b'fmiVersion="2.0"', b'fmiVersion="1.0"')),
-                "the FMU declares FMI 1.0, this master runs FMI 2.0"),
+                "the FMU declares fmiVersion '1.0', this master runs FMI 2.0"),
+    "no fmiVersion": (_model_description(lambda x: x.replace(b'fmiVersion="2.0"', b"", 1)),
+                      "the FMU declares no fmiVersion, this master runs FMI 2.0"),
     "no binary for this platform": (_without("binaries/"), "no binary for this platform: the FMU has no "
                                                            "binaries/linux64/HypersonicPlant.so"),
     "schema violation": (_model_description(lambda x: x.replace(b'guid="', b'guide="', 1)),
@@ -366,9 +368,11 @@ def test_a_binary_that_does_not_load_is_refused_before_any_fmu_is_instantiated(s
     monkeypatch.setattr(fmpy.fmi2.FMU2Slave, "instantiate", lambda *a, **k: instantiated.append(a))
     spoil = _rebuilt(lambda entries: {**entries, "binaries/linux64/HypersonicPlant.so": b"\x7fELF no"})
     spoil(system_folder / PLANT_FMU)
+    cwd = Path.cwd()
     refused(["run", system_folder, "--stop-time", "0.01", "--out", system_folder.parent / "out"], capsys,
             f"component 'plant' ({PLANT_FMU}): its binary cannot be loaded: ")
     assert not instantiated
+    assert Path.cwd() == cwd  # fmpy leaves a failed load in the (removed) binaries folder: we go back
 
 
 def test_a_results_path_that_is_a_folder_is_refused(system_folder, no_fmu_loaded, capsys, tmp_path):

@@ -153,3 +153,12 @@ def test_a_non_finite_input_is_discarded_naming_it_whatever_the_core_uses(fmu_pa
             slave.fmu.setReal([variable.valueReference], [start])
             slave.fmu.reset()
             slave.initialize()
+
+
+@pytest.mark.parametrize("h", [1e-13, 5e-324])
+def test_a_tiny_valid_step_is_taken(fmu_path, h):
+    with Slave(fmu_path) as slave:
+        slave.initialize()
+        _step(slave, h=h)
+        _step(slave, t=h)
+        assert "refused" not in slave.log_text()

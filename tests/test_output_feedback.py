@@ -71,7 +71,7 @@ def test_the_derivative_inputs_are_ignored_in_output_feedback(built_fmus):
         for k in range(300):
             grouped = controller_inputs(plant, k * 1e-3, velocity, altitude)
             inputs = dict(zip(names, controller_fmu_inputs(*grouped, plant.elevator)))
-            fmu.set({n: (math.nan if n in derivative_inputs else v) for n, v in inputs.items()})
+            fmu.set({n: (1e300 if n in derivative_inputs else v) for n, v in inputs.items()})  # any finite value
             if k == 0:
                 fmu.initialize()
             signals = core.evaluate(*grouped)

@@ -66,6 +66,15 @@ def test_non_finite_input_is_refused_and_state_kept(vehicle):
     assert plant.state == point.state
 
 
+def test_a_step_far_below_the_substep_is_one_substep_and_a_huge_one_is_refused(vehicle):
+    point = trim(vehicle)
+    plant = PlantSimulation(vehicle, point.state)
+    plant.step(point.inputs, 1e-13)  # one substep of 1e-13 s (not zero substeps and a division by zero)
+    np.testing.assert_allclose(plant.state, point.state, rtol=0, atol=1e-9)
+    with pytest.raises(InvalidInputError, match=r"step size = 1e\+300 s needs more than 1e\+09 substeps"):
+        plant.step(point.inputs, 1e300)
+
+
 def test_alpha_beyond_limit_refuses_step_and_keeps_last_state(vehicle):
     point = trim(vehicle)
     plant = PlantSimulation(vehicle, point.state, alpha_limit=math.radians(3.0))

@@ -54,5 +54,6 @@ def test_our_master_refuses_such_a_folder_instead_of_crashing(tmp_path, built_fm
     command = Path(sys.executable).with_name("hypersonic-cosim")
     done = subprocess.run([str(command), "run", str(system), "--stop-time", "0.01", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=120, env={**os.environ, "TMPDIR": str(unsafe)})
-    assert done.returncode == 1
-    assert "a pythonfmu FMU cannot run from" in done.stderr and "only plain ASCII paths work" in done.stderr
+    assert done.returncode == 2  # refused before any FMU is loaded: the folder is known from the start
+    assert "a pythonfmu FMU cannot run from" in done.stderr and "only plain ASCII paths" in done.stderr
+    assert "set TMPDIR to such a folder" in done.stderr and done.stderr.count("\n") == 1

@@ -335,14 +335,25 @@ static void rk4_step(const plant_simulation *sim, double x[7], const double u[2]
 
 int plant_step(plant_simulation *sim, double beta_c, double delta_e, double dt, char reason[PLANT_REASON]) {
     double x[7], u[2], h, elevator = sim->elevator;
-    /* equal substeps no longer than max_substep; the 1e-9 keeps dt = n max_substep from rounding up to n + 1 */
-    long substeps = (long)ceil(dt / sim->config.max_substep - 1e-9), k;
+    long substeps, k;
     char text[32];
     if (!(isfinite(dt) && dt > 0)) {
         plant_repr(dt, text);
         snprintf(reason, PLANT_REASON, "step size = %s s must be finite and > 0", text);
         return -1;
     }
+    if (dt > PLANT_MAX_SUBSTEPS * sim->config.max_substep) {
+        char limit[32];
+        plant_repr(dt, text);
+        plant_repr(sim->config.max_substep, limit);
+        snprintf(reason, PLANT_REASON, "step size = %s s needs more than 1e+09 substeps of max_substep = %s s", text,
+                 limit);
+        return -1;
+    }
+    /* equal substeps no longer than max_substep; the 1e-9 keeps dt = n max_substep from rounding up to n + 1;
+       a step far below max_substep is one substep (as in Python) */
+    substeps = (long)ceil(dt / sim->config.max_substep - 1e-9);
+    if (substeps < 1) substeps = 1;
     h = dt / substeps;
     memcpy(x, sim->state, sizeof x);
     u[0] = plant_applied_throttle(&sim->config.actuators, beta_c);

@@ -48,6 +48,8 @@ typedef struct {
 
 /* room for any reason the core gives */
 #define PLANT_REASON 512
+/* most substeps one communication step may take (as fmu_plant.simulation.MAX_SUBSTEPS): a longer step is refused */
+#define PLANT_MAX_SUBSTEPS 1e9
 
 /* Python's repr of a double (the shortest string that reads back to it), so messages quote values as the
  * Python plant does; buffer of at least 32 characters */
