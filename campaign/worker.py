@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from cosim import CoSimulation, CoSimulationError
+from cosim.errors import one_line
 from cosim.fmu import quiet_fmu_reasons
 from cosim.results import MemoryRecorder
 
@@ -91,7 +92,7 @@ def run(job):
         sim = _simulation(job, drawn)
     except CoSimulationError as error:
         _drop(key)
-        return Outcome(job.index, drawn, {}, f"initialization: {error}", {}, time.perf_counter() - start,
+        return Outcome(job.index, drawn, {}, f"initialization: {one_line(error)}", {}, time.perf_counter() - start,
                        time.perf_counter() - start)
     setup = time.perf_counter() - start
     selection = [sim.signals.index(name) for name in RECORDED]
@@ -101,7 +102,7 @@ def run(job):
         sim.record([memory], selection)
         sim.advance(sim.steps, [memory], 1, selection)
     except CoSimulationError as error:
-        failure = str(error)
+        failure = one_line(error)  # one line: it is a row of the table and of summary.md
         if any(instance.fatal for instance in sim.instances.values()):
             _drop(key)
     columns = memory.result()

@@ -133,16 +133,8 @@ def ecos_command(system, stop):
 
 def run_ecos_cli(system, stop, folder):
     """The ``ecos`` command-line tool with the host environment; it writes 6 decimals to <stem>.csv."""
-    done = subprocess.run(ecos_command(system, stop), capture_output=True, text=True, timeout=3600, cwd=folder,
-                          env=bare_environment(folder, **host_environment()))
-    if done.returncode != 0:
-        raise RuntimeError(f"ecos exit {done.returncode}: {done.stdout[-2000:]} {done.stderr[-2000:]}")
-    with (Path(folder) / f"{Path(system).stem}.csv").open() as handle:
-        rows = list(csv.DictReader(handle, skipinitialspace=True))
-    times = np.array([float(r["time"]) for r in rows])
-    keep = np.isclose(np.remainder(times + 1e-9, SAMPLE), 0.0, atol=1e-6) & (times > 0.05)
-    return times[keep], {s: np.array([float(r[s.replace(".", "::") + "[REAL]"]) for r in rows])[keep]
-                         for s in ("plant.h", "plant.V")}
+    return _ecos_samples(ecos_command(system, stop), folder, system, bare_environment(folder, **host_environment()),
+                         {s: s.replace(".", "::") + "[REAL]" for s in ("plant.h", "plant.V")})
 
 
 LIBCOSIM_FMU = r"""
@@ -182,15 +174,20 @@ def run_ecos_cli_fmu(fmu, stop, folder, names):
     environment (no LD_PRELOAD, PYTHONHOME, PYTHONPATH): the values of ``names`` (6 decimals) every 0.1 s."""
     command = [str(ecos_binaries() / "ecos"), "simulate", "--path", str(fmu), "--stepSize", "0.001",
                "--stopTime", repr(stop + 5e-4), "--noParallel"]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=folder,
-                          env=bare_environment(folder))
+    return _ecos_samples(command, folder, fmu, bare_environment(folder), {n: f"instance::{n}[REAL]" for n in names})
+
+
+def _ecos_samples(command, folder, source, environment, columns):
+    """Run the ``ecos`` ``command`` in ``folder``; (times, {name: values}) of its CSV's ``columns`` {name: column}
+    every 0.1 s (Ecos writes <stem of source>.csv, 6 decimals)."""
+    done = subprocess.run(command, capture_output=True, text=True, timeout=3600, cwd=folder, env=environment)
     if done.returncode != 0:
         raise RuntimeError(f"ecos exit {done.returncode}: {done.stdout[-2000:]} {done.stderr[-2000:]}")
-    with (Path(folder) / f"{Path(fmu).stem}.csv").open() as handle:
+    with (Path(folder) / f"{Path(source).stem}.csv").open() as handle:
         rows = list(csv.DictReader(handle, skipinitialspace=True))
     times = np.array([float(r["time"]) for r in rows])
     keep = np.isclose(np.remainder(times + 1e-9, SAMPLE), 0.0, atol=1e-6) & (times > 0.05)
-    return times[keep], {n: np.array([float(r[f"instance::{n}[REAL]"]) for r in rows])[keep] for n in names}
+    return times[keep], {n: np.array([float(r[c]) for r in rows])[keep] for n, c in columns.items()}
 
 
 def container_description(system):

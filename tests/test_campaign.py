@@ -250,3 +250,30 @@ def test_verdict_counts_and_percentiles():
     assert (result["runs"], result["passed"], result["rate"]) == (4, 2, 0.5)
     assert result["failed"] == [(2, "plant at t = 1 s: refused")] and result["crashed"] == [(3, "crashed: died")]
     assert result["percentiles"]["velocity_error"][-1] == 0.3 and result["worst"]["velocity_error"][0] == (1, 0.3)
+
+
+@pytest.mark.parametrize("index, metric, published", [(309, "velocity_error", 0.5654), (896, "altitude_error", 0.1361),
+                                                      (832, "lambda_min", 452.36)])
+def test_the_readmes_1000_run_campaign_worst_runs_reproduce_alone(system, index, metric, published):
+    """make campaign (seed 1, the default dispersions): its worst runs, each run alone through the master."""
+    drawn = draw(load_dispersions(DEFAULT), 1, index)
+    alone = simulate_ssp(system, stop_time=60.0, parameters=drawn, outputs=list(RECORDED))
+    metrics = of_campaign_run(alone, drawn)
+    assert metrics[metric] == pytest.approx(published, rel=5e-4)  # the README's four digits
+    assert metrics["meets_spec"] and metrics["clean"] and metrics["b_respected"]
+
+
+def test_the_same_campaign_runs_on_an_existing_cluster_by_address(system, small_campaign, tmp_path):
+    """--scheduler ADDRESS: a cluster this test starts on its own, reached only by its address; the rows equal the
+    embedded cluster's, bit for bit (runs are pure functions of system, index and seed)."""
+    from distributed import LocalCluster
+    _, _, embedded, dispersions = small_campaign
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+        _, table = run_campaign(system, dispersions, SMALL, 6, 7, tmp_path / "remote",
+                                scheduler=cluster.scheduler_address, stop_time=2.0, flush_every=2)
+    remote, local = table.sort_by("index"), embedded.sort_by("index")
+    for column in ("index", "failure", "passed"):
+        assert remote[column].to_pylist() == local[column].to_pylist(), column
+    for column in ("velocity_error", "altitude_error", "max_alpha_deg"):  # NaN where a run failed: equal too
+        np.testing.assert_array_equal(remote[column].to_numpy(zero_copy_only=False),
+                                      local[column].to_numpy(zero_copy_only=False), err_msg=column)

@@ -89,8 +89,9 @@ def test_parameters_reach_the_core(plant_fmu):
         np.testing.assert_allclose(fmu.get(OUTPUT_NAMES), _core_outputs(core), rtol=1e-12)
 
 
-def test_fmu_state_restore_is_bit_identical(plant_fmu):
-    with Slave(plant_fmu) as fmu:
+@pytest.mark.parametrize("name", ["HypersonicPlant.fmu", "HypersonicPlantNative.fmu"])
+def test_fmu_state_restore_is_bit_identical(built_fmus, name):
+    with Slave(built_fmus[name]) as fmu:
         fmu.initialize()
         fmu.set({"delta_e": -0.0068, "beta_c": 0.2})
         for k in range(100):

@@ -104,32 +104,15 @@ def test_parameters_reach_the_trim(native_fmu):
             [point.state[0] + 10.0, point.state[2] - 50.0, point.inputs[1]], rel=1e-13, abs=0)
 
 
-def test_fmu_state_restore_is_bit_identical(native_fmu):
+def test_a_damaged_serialized_state_is_refused_with_the_reason(native_fmu):
+    """The state round trip itself is tested with the pythonfmu plant's (test_plant_fmu)."""
     with Slave(native_fmu) as fmu:
         fmu.initialize()
-        fmu.set({"delta_e": -0.0068, "beta_c": 0.2})
-        for k in range(100):
-            fmu.fmu.doStep(k * 1e-3, 1e-3)
         saved = fmu.fmu.getFMUstate()
         serialized = fmu.fmu.serializeFMUstate(saved)
-
-        def run_on():
-            fmu.set({"delta_e": -0.0070, "beta_c": 0.3})
-            for k in range(100, 150):
-                fmu.fmu.doStep(k * 1e-3, 1e-3)
-            return fmu.get(OUTPUT_NAMES + ["delta_e", "beta_c"])
-
-        first = run_on()
-        fmu.set({"delta_e": 0.01, "beta_c": 0.0})
-        fmu.fmu.setFMUstate(saved)
-        assert fmu.get(["delta_e", "beta_c"]) == [-0.0068, 0.2]
-        second = run_on()
-        fmu.fmu.setFMUstate(fmu.fmu.deSerializeFMUstate(serialized))
-        third = run_on()
         fmu.fmu.freeFMUstate(saved)
         with pytest.raises(FMICallException, match="status 3"):
             fmu.fmu.deSerializeFMUstate(serialized[:-1])
-    assert first == second == third
     assert "these 5" in fmu.log_text() or "bytes are not a serialized state of this FMU" in fmu.log_text()
 
 
