@@ -167,7 +167,7 @@ def _kept(out):
     return f"rows so far in {out}" if out.is_file() else "no rows written"
 
 
-def _run(args):
+def _run(args, interruption):
     from .fmu import quiet_fmu_reasons
     from .simulation import simulate_ssp
     parameters = _campaign_options(args)
@@ -178,12 +178,14 @@ def _run(args):
                                      f"cannot be written")
     quiet_fmu_reasons()  # an FMU's reason is quoted in the one line below, not also written on its own
     started = time.perf_counter()
-    interruption = _Interruption()
     try:
         written = simulate_ssp(args.system, args.start_time, args.stop_time, args.step, args.output_interval,
                                args.outputs, parameters, args.algorithm, out, args.format, _progress(interruption),
                                in_memory=False)
     except CoSimulationError as error:
+        if not out.is_file():  # refused at initialization (the results file opens after it): nothing ran
+            print(f"{PROGRAM}: refused: {one_line(error)} (nothing ran)", file=sys.stderr)
+            return EXIT_REFUSED
         print(f"{PROGRAM}: run stopped: {one_line(error)} ({_kept(out)})", file=sys.stderr)
         return EXIT_FAILED
     except OSError as error:  # writing the results: a full disk, a vanished folder
@@ -193,8 +195,6 @@ def _run(args):
     except KeyboardInterrupt:
         print(f"{_end_of_bar()}{PROGRAM}: interrupted ({_kept(out)})", file=sys.stderr)
         return EXIT_INTERRUPTED
-    finally:
-        interruption.restore()
     elapsed = time.perf_counter() - started
     simulated = written.stop_time - written.start_time
     print(f"{written.rows} rows x {len(written.signals)} signals -> {out} "
@@ -237,26 +237,47 @@ def _montecarlo(args):
 
 
 def main(argv=None):
-    """The command line; returns the exit code (every outcome, --help and refused options included)."""
+    """The command line; returns the exit code (every outcome, --help and refused options included).
+
+    Ctrl-C is noted, not raised, from the first line on: a KeyboardInterrupt raised inside the import of a
+    C extension (numpy, fmpy, lxml load here) becomes an ImportError, or is swallowed where the import is
+    optional. ``run`` takes the note between steps; the other commands get Python's KeyboardInterrupt back
+    once everything is imported.
+    """
+    interruption = _Interruption()
     try:
         try:
             args = _parser().parse_args(argv)
         except SystemExit as exit_:  # --help (0) or an option refused in one line (2)
             return exit_.code
-        command = {"run": _run, "convert": _convert, "export-controller": _export, "host-env": _host_env,
-                   "montecarlo": _montecarlo}[args.command]
-        return command(args)
+        if args.command == "run":
+            return _run(args, interruption)
+        interruption.restore()
+        if interruption.requested:
+            raise KeyboardInterrupt
+        return {"convert": _convert, "export-controller": _export, "host-env": _host_env,
+                "montecarlo": _montecarlo}[args.command](args)
     except SystemDescriptionError as error:
         print(f"{PROGRAM}: refused: {one_line(error)}", file=sys.stderr)
         return EXIT_REFUSED
-    except KeyboardInterrupt:  # before or after a run's own handling (starting up, unpacking)
+    except KeyboardInterrupt:  # before the run's own handling (starting up, unpacking), or another command
         print(f"{_end_of_bar()}{PROGRAM}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as error:  # a fault of this program, not of the input: still one line, no traceback
         print(f"{PROGRAM}: internal error ({type(error).__name__}): {one_line(error)}; please report it with "
               f"the command that caused it", file=sys.stderr)
         return EXIT_SOFTWARE
+    finally:
+        interruption.restore()
+
+
+def console():
+    """The ``hypersonic-cosim`` executable: :func:`main`, then Ctrl-C ignored while the process exits (a late
+    one would otherwise end it by SIGINT after its one line was printed, or interrupt the clean-up)."""
+    code = main()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

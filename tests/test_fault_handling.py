@@ -4,6 +4,7 @@ These run the FMUs (freshly built by the session's build step), unlike
 test_bad_input, whose cases are all refused before any FMU is loaded.
 """
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -137,3 +138,36 @@ def test_a_failed_run_says_why_in_one_line_naming_the_fmu_and_keeps_its_rows(sys
     assert err.count("\n") == 1 and err.startswith(f"hypersonic-cosim: run stopped: {name} at t = "), err
     assert "ft is below ground (h >= 0)" in err and err.endswith(f"(rows so far in {results})\n"), err
     assert len(read_results(results)) >= 1  # the start, and any steps before the refused one
+
+
+@pytest.mark.parametrize("delays", [(0.15,), (0.4,), (0.8,), (1.5,), (3.0, 3.05)])
+def test_ctrl_c_while_starting_up_or_twice_is_one_line_and_leaves_nothing(system_folder, tmp_path, delays):
+    """Start-up imports C extensions (a KeyboardInterrupt inside one becomes an ImportError), then the
+    FMUs load; a second Ctrl-C may come while the first is being handled. Whenever it comes: 130, one
+    line, no traceback, the temporary folder removed."""
+    work = tmp_path / "tmp"
+    work.mkdir()
+    process = subprocess.Popen([_hypersonic_cosim(), "run", system_folder, "--stop-time", "60", "--out",
+                                tmp_path / "out"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env={**os.environ, "TMPDIR": str(work)})
+    started = time.monotonic()
+    for delay in delays:
+        time.sleep(max(0.0, started + delay - time.monotonic()))
+        process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=120)
+    assert process.returncode == 130, stderr
+    assert stderr.count("\n") == 1 and stderr.startswith("hypersonic-cosim: interrupted"), stderr
+    assert not list(work.iterdir())
+
+
+@pytest.mark.parametrize("override, reason", [
+    ("reference.prefilter_bandwidth=0.0", "prefilter_bandwidth = 0.0 must be > 0"),
+    ("plant.dalpha0=0.17", "initial state: alpha = "),
+])
+def test_a_value_an_fmu_refuses_at_initialization_is_a_refusal(system_folder, tmp_path, capsys, override, reason):
+    from cosim.cli import main
+    code = main(["run", str(system_folder), "--stop-time", "0.01", "--set", override, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith("hypersonic-cosim: refused: ") and reason in err and err.endswith("(nothing ran)\n"), err
+    assert not (tmp_path / "out" / "results.arrows").exists()
