@@ -42,7 +42,9 @@ demo: build
 	# the second plant of the class: the coupled masses under their exported controller
 	$(VENV)/bin/hypersonic-cosim run build/CoupledMasses.ssp --out results/coupled_masses
 	$(PY) -m closed_loop.coupled_masses results/coupled_masses/results.arrows
-	# a small dispersion campaign on the embedded Dask cluster (exit 1: some runs did not pass, still a result)
+	# a small dispersion campaign on the embedded Dask cluster (exit 1: some runs did not pass, still a result);
+	# afresh each time: the FMUs were just rebuilt, and a campaign folder resumes only the same system
+	rm -rf results/campaign
 	$(VENV)/bin/hypersonic-cosim montecarlo build/HypersonicLoop.ssp --dispersions ssp/HypersonicLoop/dispersions.toml \
 	  --runs 20 --seed 1 --out results/campaign || [ $$? -eq 1 ]
 

@@ -139,12 +139,11 @@ def test_a_read_of_a_value_reference_that_does_not_exist_is_fatal_with_the_reaso
     assert "fmi2GetReal: value reference 1000000 does not exist" in out
 
 
+@pytest.mark.parametrize("name", [f for f in FMUS if f != "ReferenceGenerator.fmu"])  # the reference has no input
 @pytest.mark.parametrize("value", [math.nan, math.inf])
-def test_a_non_finite_input_is_discarded_naming_it_whatever_the_core_uses(fmu_path, value):
-    with Slave(fmu_path) as slave:
+def test_a_non_finite_input_is_discarded_naming_it_whatever_the_core_uses(built_fmus, name, value):
+    with Slave(built_fmus[name]) as slave:
         inputs = [v for v in slave.model_description.modelVariables if v.causality == "input" and v.type == "Real"]
-        if not inputs:
-            pytest.skip("no inputs")
         slave.initialize()
         for variable in (inputs[0], inputs[-1]):  # the last: an actuator's position the controller reads once
             start = float(variable.start)
