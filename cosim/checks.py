@@ -111,7 +111,7 @@ def parameter_values(system, instances, overrides):
         instance = instances[component.name]
         for p in component.parameters:
             values.append((instance, *checked_value(instance, p.name, p.type, p.value, p.unit, p.where)))
-    driven = {c.end: c for c in system.connections}
+    driven = driven_inputs(system.connections)
     for key, value in (overrides or {}).items():
         where = f"parameter override {key!r}"
         component, name = split_name(key, instances, where)
@@ -120,6 +120,11 @@ def parameter_values(system, instances, overrides):
                                          f"set here would be overwritten at once")
         values.append((instances[component], *checked_value(instances[component], name, None, value, None, where)))
     return values
+
+
+def driven_inputs(connections):
+    """{(component, input): the connection that drives it}: inputs no value set from outside can hold."""
+    return {c.end: c for c in connections}
 
 
 def split_name(key, components, where):

@@ -112,7 +112,7 @@ def _model_description(archive, label):
     if version != "2.0":
         declared = "no fmiVersion" if version is None else f"fmiVersion {version!r}"
         raise SystemDescriptionError(f"{label}: the FMU declares {declared}, this master runs FMI 2.0")
-    try:
+    try:  # fmpy reads it again into its ModelDescription; ours above was the safe parse (fmpy's resolves entities)
         return read_model_description(str(archive))
     except Exception as error:  # fmpy raises Exception, its ValidationError, lxml's and zipfile's errors
         raise SystemDescriptionError(f"{label}: modelDescription.xml is not a valid FMI model description: "

@@ -51,12 +51,16 @@ def check_entries(archive, label):
                                      f"{MAX_UNPACKED} this master unpacks")
 
 
+def _document_size(size, what):
+    """Refuse an XML document of ``size`` bytes above :data:`MAX_DOCUMENT`; ``what`` names it."""
+    if size > MAX_DOCUMENT:
+        raise SystemDescriptionError(f"{what} is {size} bytes, more than the {MAX_DOCUMENT} read for an XML document")
+
+
 def read_entry(archive, name, label):
     """The bytes of the archive's entry ``name`` (an XML document), refused above :data:`MAX_DOCUMENT`."""
     info = archive.getinfo(name)
-    if info.file_size > MAX_DOCUMENT:
-        raise SystemDescriptionError(f"{label}: archive entry {name!r} is {info.file_size} bytes, more than the "
-                                     f"{MAX_DOCUMENT} read for an XML document")
+    _document_size(info.file_size, f"{label}: archive entry {name!r}")
     try:
         return archive.read(info)
     except ARCHIVE_ERRORS as error:
@@ -124,10 +128,7 @@ class SystemSource:
         if self.archive:
             with self._open() as archive:
                 return read_entry(archive, path, str(self.path))
-        size = (self.root / path).stat().st_size
-        if size > MAX_DOCUMENT:
-            raise SystemDescriptionError(f"{self.root / path}: {size} bytes, more than the {MAX_DOCUMENT} read "
-                                         f"for an XML document")
+        _document_size((self.root / path).stat().st_size, str(self.root / path))
         return (self.root / path).read_bytes()
 
     def read_ssd(self):

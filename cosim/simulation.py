@@ -35,7 +35,7 @@ from ctypes import c_double
 from pathlib import Path
 from typing import NamedTuple
 
-from .checks import check_connectors, parameter_values, split_name, typed_value
+from .checks import check_connectors, driven_inputs, parameter_values, split_name, typed_value
 from .errors import SystemDescriptionError
 from .fmu import FmuInstance
 from .results import MemoryRecorder, open_writer, select_signals
@@ -156,7 +156,7 @@ class CoSimulation:
                        self.connections, self.algorithm)
         self._batches = batches
         self.signals = signal_names(batches)  #: ``component.variable`` of every output the loop reads
-        self._driven = {".".join(c.end): c for c in self.connections}
+        self._driven = driven_inputs(self.connections)
 
     def initialize(self):
         """Instantiate (where not yet), set up, set the parameters and initialize every FMU at the start time."""
@@ -238,13 +238,14 @@ class CoSimulation:
 
     def set(self, name, value):
         """Set the Real input ``component.variable`` (not driven by a connection) and propagate again."""
-        if name in self._driven:
-            raise SystemDescriptionError(f"{name} is driven by {self._driven[name].where.split(': ', 1)[-1]}; "
-                                         f"only unconnected inputs can be set")
         instance, variable = self._variable(name)
+        driver = self._driven.get((instance.name, variable.name))
+        if driver is not None:
+            raise SystemDescriptionError(f"{name} is driven by {driver.where.split(': ', 1)[-1]}; "
+                                         f"only unconnected inputs can be set")
         if variable.causality != "input" or variable.type != "Real":
-            raise SystemDescriptionError(f"{name} is a {variable.causality} {variable.type}; only Real inputs can "
-                                         f"be set between steps")
+            raise SystemDescriptionError(f"{name} (causality {variable.causality}, type {variable.type}): only Real "
+                                         f"inputs can be set between steps")
         value = typed_value(value, "Real", name)
         instance.call(self.time, instance.fmu.setReal, [variable.valueReference], [value])
         self._transfers.propagate(self.time)

@@ -171,3 +171,15 @@ def test_a_value_an_fmu_refuses_at_initialization_is_a_refusal(system_folder, tm
     assert code == 2 and err.count("\n") == 1, err
     assert err.startswith("hypersonic-cosim: refused: ") and reason in err and err.endswith("(nothing ran)\n"), err
     assert not (tmp_path / "out" / "results.arrows").exists()
+
+
+def test_the_stepping_form_refuses_to_set_a_driven_input_or_an_output(system_folder):
+    from cosim import CoSimulation
+    from cosim.errors import SystemDescriptionError
+    with CoSimulation(system_folder, stop_time=0.01) as sim:
+        with pytest.raises(SystemDescriptionError, match=r"plant.beta_c is driven by .*Connection controller.beta_c "
+                                                         r"-> plant.beta_c; only unconnected inputs can be set"):
+            sim.set("plant.beta_c", 0.5)
+        with pytest.raises(SystemDescriptionError,
+                           match=r"plant.V \(causality output, type Real\): only Real inputs can be set"):
+            sim.set("plant.V", 1.0)
