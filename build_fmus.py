@@ -1,7 +1,8 @@
 """Build the project's FMUs and the runnable .ssp into build/ (``python build_fmus.py [--out DIR]``).
 
 Each FMU is built by pythonfmu from its package's adapter (the controller by
-the exporter, from its description file), its model description completed
+the exporter, from its description file) and ships the package with its step
+loop compiled beside the sources (fmu_build.compiled), its model description completed
 from the package's variable table, and validated by fmpy; the build fails on
 any validation problem and on a model-core parameter the table does not expose.
 The native plant (HypersonicPlantNative.fmu, Model Exchange and Co-Simulation)
@@ -12,6 +13,7 @@ system HypersonicLoopNative.ssp is the closed loop with it in the plant's place.
 import argparse
 from pathlib import Path
 
+from fmu_build.compiled import compiled_package
 from fmu_build.export import export_controller
 from fmu_build.native_fmu import build_native_plant
 from fmu_build.package import build_fmu, check_exposed, pack_system
@@ -49,7 +51,7 @@ def build(out):
     for name, package, module, variables, record in FMUS:
         check_exposed(f"{name}.fmu", unexposed(variables, record))
         built[f"{name}.fmu"] = build_fmu(name, package, f"from {package}.{module} import {name}  # noqa: E402",
-                                         [ROOT / package], variables, out)
+                                         [compiled_package(package)], variables, out)
     built["AdaptiveSlidingController.fmu"] = export_controller(CONTROLLER, out)
     built["MassesController.fmu"] = export_controller(MASSES_CONTROLLER, out)
     built["HypersonicPlantNative.fmu"] = build_native_plant(out)

@@ -5,8 +5,9 @@
 In one run, interleaved (one of each per round, ``--repeat`` rounds, best of
 each kept): the master (three FMUs, Gauss-Seidel and Jacobi, every output
 recorded at every step into the default results file), the same master with
-the native plant FMU in the plant's place (HypersonicLoopNative.ssp), the direct loop over
-the same cores, and the master of the baseline commit, checked out and built
+the native plant FMU in the plant's place (HypersonicLoopNative.ssp), the
+direct loop over the same cores (compiled, as the FMUs ship them:
+fmu_build.compiled), and the master of the baseline commit, checked out and built
 into a temporary folder (its own cores and FMUs, this environment's
 packages), recording as it did (CSV). Each run is a fresh process; its cost
 is the wall time of the run call (set-up included) over its steps. The
@@ -19,6 +20,8 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from fmu_build.compiled import compiled_package
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEM = ROOT / "build" / "HypersonicLoop.ssp"
@@ -34,7 +37,10 @@ print(json.dumps(time.perf_counter() - start))
 """
 DIRECT = """
 import dataclasses, json, sys, time
+sys.path[:0] = sys.argv[2].split("|")  # the cores as the FMUs ship them: compiled beside their sources
 from closed_loop.direct import run
+import fmu_controller.controller, fmu_plant.dynamics
+assert fmu_controller.controller.__file__.endswith(".so") and fmu_plant.dynamics.__file__.endswith(".so")
 from closed_loop.scenario import Scenario
 scenario = dataclasses.replace(Scenario(), duration=float(sys.argv[1]))
 start = time.perf_counter()
@@ -74,13 +80,14 @@ def main(argv=None):
     parser.add_argument("--baseline", default="c924460", help="the earlier master's commit ('' to skip)")
     args = parser.parse_args(argv)
     steps = round(args.stop_time / 1e-3)
+    compiled_cores = "|".join(str(compiled_package(p).parent) for p in ("fmu_plant", "fmu_controller", "fmu_reference"))
     with tempfile.TemporaryDirectory(prefix="bench_") as work:
         work = Path(work)
         runs = {"master, Gauss-Seidel": (MASTER, (SYSTEM, args.stop_time, "gauss-seidel", work / "gs.arrows"), ROOT),
                 "master, Jacobi": (MASTER, (SYSTEM, args.stop_time, "jacobi", work / "jacobi.arrows"), ROOT),
                 "master, Gauss-Seidel, native plant": (
                     MASTER, (NATIVE_SYSTEM, args.stop_time, "gauss-seidel", work / "native.arrows"), ROOT),
-                "direct loop (same cores)": (DIRECT, (args.stop_time,), ROOT)}
+                "direct loop (same cores)": (DIRECT, (args.stop_time, compiled_cores), ROOT)}
         try:
             if args.baseline:
                 old = _baseline(args.baseline, work / "baseline")

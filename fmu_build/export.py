@@ -15,10 +15,9 @@ from fmu_controller.errors import InvalidParameterError
 from fmu_controller.variables import controller_table
 from fmu_runtime.table import unexposed
 
+from .compiled import compiled_package
 from .package import build_fmu, check_exposed
 from .units import CATALOGUE, lookup
-
-CONTROLLER_PACKAGE = Path(__file__).resolve().parents[1] / "fmu_controller"
 
 #: the rest of the exported controller's pythonfmu script (see fmu_build.package.SCRIPT)
 _BODY = '''# The description is embedded: pythonfmu keeps this module in sys.modules across instances, and the folder an
@@ -63,5 +62,5 @@ def export_controller(description_path, destination):
     with tempfile.TemporaryDirectory(prefix="export_") as work:
         shipped = Path(work) / f"{name}.toml"  # for the FMU's reader: resources/<model_name>.toml
         shutil.copyfile(description_path, shipped)
-        return build_fmu(name, "fmu_controller", _BODY.format(name=name, text=text), [CONTROLLER_PACKAGE, shipped],
-                         layout.table, destination)
+        return build_fmu(name, "fmu_controller", _BODY.format(name=name, text=text),
+                         [compiled_package("fmu_controller"), shipped], layout.table, destination)

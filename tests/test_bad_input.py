@@ -297,7 +297,8 @@ def test_a_one_gigabyte_bomb_is_refused_quickly_in_little_memory(system_folder, 
     archive = tmp_path / "bomb.ssp"
     with zipfile.ZipFile(archive, "w") as z:
         for path in (system_folder / "resources").iterdir():
-            z.write(path, f"resources/{path.name}")
+            if path.suffix != ".fmu":  # the parameter sets: the FMUs would only make the archive larger
+                z.write(path, f"resources/{path.name}")
     _zeros_entry(archive, "SystemStructure.ssd", 2**30)
     assert archive.stat().st_size < 8 * 2**20
     started = time.perf_counter()

@@ -155,7 +155,8 @@ def test_jacobians_match_finite_differences(vehicle):
 
 
 def test_generated_module_is_up_to_date():
-    """The committed module is what sympy derives from the equations of motion today."""
+    """The committed module and its Cython declarations are what sympy derives from the equations of motion today."""
     pytest.importorskip("sympy", reason="the derive extra (sympy) is not installed")
     from fmu_build import derive
     assert derive.GENERATED.read_text() == derive.generate(), "run: python -m fmu_build.derive"
+    assert derive.DECLARATIONS.read_text() == derive.generate_declarations(), "run: python -m fmu_build.derive"
