@@ -83,9 +83,6 @@ def _metric_function(spec):
 def run(job):
     """Run ``job``; returns an :class:`Outcome` (a failed run is an outcome, with its reason)."""
     start = time.perf_counter()
-    # before any FMU is loaded: a pythonfmu FMU puts its resources (its own copy of the model packages) on
-    # sys.path, and the metrics must import the project's
-    metrics = _metric_function(job.metrics)
     drawn = draw(job.dispersions, job.seed, job.index)
     key = (job.system, job.step_size, job.stop_time, job.algorithm)
     try:
@@ -95,6 +92,9 @@ def run(job):
         return Outcome(job.index, drawn, {}, f"initialization: {one_line(error)}", {}, time.perf_counter() - start,
                        time.perf_counter() - start)
     setup = time.perf_counter() - start
+    # after the FMUs are loaded: the model packages the metrics import are then the FMUs' copies, their step
+    # loops compiled (fmu_build.compiled; imported first, the project's interpreted modules would be the FMUs')
+    metrics = _metric_function(job.metrics)
     selection = [sim.signals.index(name) for name in RECORDED]
     memory = MemoryRecorder(list(RECORDED), sim.steps + 1)
     failure = ""

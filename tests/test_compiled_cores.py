@@ -126,3 +126,23 @@ def test_a_module_that_does_not_compile_fails_the_build_with_the_compilers_words
     with pytest.raises(CompileError, match=r"(?s)compiling toy's step loop failed.*no toy\.law.*law\.py"):
         compiled_package("toy", tmp_path / "cache", root, ("law",))
     assert not any((tmp_path / "cache").iterdir())  # nothing half-built is left to be taken for a build
+
+
+CAMPAIGN_RUN = """
+import json, sys
+from campaign.dispersions import load_dispersions
+from campaign.worker import Job, run
+outcome = run(Job(sys.argv[1], 3, 1, load_dispersions(sys.argv[2]), 2.0, None, "gauss-seidel", 100,
+                  "closed_loop.metrics:of_campaign_run"))
+print(json.dumps([outcome.failure, sorted(outcome.metrics), sys.modules["fmu_controller.controller"].__file__,
+                  sys.modules["fmu_plant.simulation"].__file__]))
+"""
+
+
+def test_a_campaign_worker_runs_the_compiled_step_loops_and_judges_the_run(built_fmus):
+    """The worker loads the FMUs before it imports the metrics, which then share the FMUs' modules."""
+    failure, metrics, controller, plant = _fresh(
+        CAMPAIGN_RUN, built_fmus["HypersonicPlant.fmu"].with_name("HypersonicLoop.ssp"),
+        ROOT / "ssp" / "HypersonicLoop" / "dispersions.toml")
+    assert failure == "" and "lambda_min" in metrics and "b_respected" in metrics
+    assert controller.endswith(SUFFIX) and plant.endswith(SUFFIX)
