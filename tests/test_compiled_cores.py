@@ -146,3 +146,30 @@ def test_a_campaign_worker_runs_the_compiled_step_loops_and_judges_the_run(built
         ROOT / "ssp" / "HypersonicLoop" / "dispersions.toml")
     assert failure == "" and "lambda_min" in metrics and "b_respected" in metrics
     assert controller.endswith(SUFFIX) and plant.endswith(SUFFIX)
+
+
+GENERATED_VALUES = """
+import json, random, sys
+if sys.argv[1]:
+    sys.path.insert(0, sys.argv[1])
+import fmu_plant._derivatives_generated as generated
+from fmu_plant.configuration import PlantConfiguration
+assert generated.__file__.endswith(sys.argv[2]), generated.__file__
+_, plant = PlantConfiguration().start()
+rng, p = random.Random(7), plant.params
+states = [[v * (1 + rng.uniform(-0.05, 0.05)) for v in plant.state] for _ in range(2000)]
+
+def values(name, x):
+    function = generated.FUNCTIONS[name]
+    return function(x, (0.2, 0.01), p) if name[1] == "jacobians" else function(x, p)
+
+print(json.dumps([[repr(v) for v in values(name, x)] for x in states for name in generated.FUNCTIONS]))
+"""
+
+
+def test_the_typed_generated_derivatives_give_the_interpreters_bits_over_the_envelope():
+    """The C doubles of _derivatives_generated.pxd against the interpreted source: 2,000 states within 5 % of the
+    trim, every function of both coefficient sets, to the bit (gcc's pow(x, 2.0) -> x * x differed in 1 of 2,000)."""
+    compiled = _fresh(GENERATED_VALUES, compiled_package("fmu_plant").parent, SUFFIX)
+    interpreted = _fresh(GENERATED_VALUES, "", ".py")
+    assert len(compiled) == 2000 * 6 and compiled == interpreted
