@@ -92,6 +92,15 @@ MUTANTS = (
            "                pass", ("tests/test_output_feedback.py",)),
     Mutant("sensor noise ignores its seed", "fmu_plant/sensors.py", "np.random.PCG64(int(sensors.seed))",
            "np.random.PCG64(0)", ("tests/test_output_feedback.py",)),
+    Mutant("gcc's builtin pow in the compiled step loops", "fmu_build/compiled.py",
+           '("-ffp-contract=off", "-fno-builtin-pow", "-g0")', '("-ffp-contract=off", "-g0")',
+           ("tests/test_compiled_cores.py",)),
+    Mutant("the Gaussians left out of the compiled step loop", "fmu_build/compiled.py",
+           '"controller", "network", "surfaces"', '"controller", "surfaces"', ("tests/test_compiled_cores.py",)),
+    Mutant("campaign metrics imported before the FMUs load", "campaign/worker.py",
+           "    drawn = draw(job.dispersions, job.seed, job.index)\n",
+           "    metrics = _metric_function(job.metrics)\n    drawn = draw(job.dispersions, job.seed, job.index)\n",
+           ("tests/test_compiled_cores.py",)),
 )
 
 
