@@ -19,7 +19,7 @@ that then run on C doubles, IEEE operations like Python's, in the same order,
 with the C library's functions (:data:`EXTRA_COMPILE_ARGS`).
 
 Compiling takes a minute and a half on two cores; the result is kept in
-``build/compiled/`` under a hash of everything it depends on (the package's
+``build/compiled/`` (:data:`CACHE`) under a hash of everything it depends on (the package's
 sources, Cython's version, the interpreter's ABI, the flags), so a rebuild of
 unchanged sources costs nothing and a changed source is always recompiled.
 """
@@ -35,8 +35,10 @@ from pathlib import Path
 import Cython
 
 ROOT = Path(__file__).resolve().parents[1]
-#: where compiled packages are kept, one folder per hash
-CACHE = ROOT / "build" / "compiled"
+#: where compiled packages are kept, one folder per hash: build/compiled/ in a checkout of the project, the
+#: user's cache folder for an installed package (not a folder inside site-packages)
+CACHE = (ROOT / "build" / "compiled" if (ROOT / "pyproject.toml").exists() else
+         Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "hypersonic-cosim" / "compiled")
 #: per package, the modules a communication step runs (dotted, relative to the package; ``fmi`` is the
 #: package's copy of fmu_runtime); tests/test_compiled_cores.py checks that a step calls nothing else of ours
 STEP_LOOP = {
