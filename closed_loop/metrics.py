@@ -6,6 +6,7 @@ function per kind of figure, over plain arrays: the direct loop's columns and
 the co-simulation's results feed the same code.
 """
 import math
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,12 @@ CHATTER_LIMIT = 0.05
 #: The paper's controller description, the project's own file: in a campaign worker the package fmu_controller
 #: is an FMU's unpacked copy (the worker loads the FMUs before the metrics), whose folder goes with its instance
 PAPER_DESCRIPTION = Path(__file__).resolve().parents[1] / "fmu_controller" / "descriptions" / "winged_cone.toml"
+
+
+@cache
+def _paper_b():
+    """The paper's b [ft/s4], read once per process."""
+    return load_description(PAPER_DESCRIPTION).design["b"]
 
 
 def _largest(values):
@@ -102,7 +109,7 @@ def of_campaign_run(column, drawn):
     """A Monte Carlo run's figures: those of :func:`of_cosimulation`, the spec and chatter flags, and
     whether the controller's b stayed below the plant's gain along the run (the drawn vehicle's B)."""
     plant = {name.split(".", 1)[1]: value for name, value in drawn.items() if name.startswith("plant.")}
-    b = drawn.get("controller.b", load_description(PAPER_DESCRIPTION).design["b"])
+    b = drawn.get("controller.b", _paper_b())
     figures = of_cosimulation(column)
     bound = gain_bound(column, configuration_from(plant).vehicle)
     return {**figures, "lambda_min": bound, "b_respected": bound >= b, "meets_spec": meets_spec(figures),

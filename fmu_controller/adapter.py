@@ -47,7 +47,6 @@ class ControllerSlave(TableSlave):
 
     LAYOUT = None
     PARAMETERS = None    #: the description's ControllerParameters: the record the FMU parameters replace
-    author = "hypersonic-cosim"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=1e-3)
 
     def __init__(self, **kwargs):

@@ -15,7 +15,6 @@ class CoupledMasses(TableSlave):
     """Two masses with cubic coupling springs, forces (u1, u2) in, positions and velocities out."""
 
     TABLE = VARIABLES
-    author = "hypersonic-cosim"
     description = ("Two masses with cubic coupling springs, M q'' = u - K q - k3 (q1 - q2)^3 [1, -1] - C q' - "
                    "g sin(q): a MIMO plant of relative degrees (2, 2) with B = M^-1")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=30.0, step_size=1e-3)

@@ -27,7 +27,6 @@ class HypersonicPlant(TableSlave):
     """Winged-cone hypersonic vehicle, longitudinal, Mach 15 / 110,000 ft trim by default."""
 
     TABLE = VARIABLES
-    author = "hypersonic-cosim"
     description = ("Winged-cone generic hypersonic vehicle, longitudinal, with second-order engine "
                    "(Wang & Stengel 2000); outputs V, h and their derivatives up to relative degree - 1")
     # open loop the vehicle holds its trim; 1 ms is the controller's communication step

@@ -28,7 +28,6 @@ class ReferenceGenerator(TableSlave):
     """Velocity step through a linear prefilter and altitude sinusoid, each with exact derivatives."""
 
     TABLE = VARIABLES
-    author = "hypersonic-cosim"
     description = ("Reference commands with exact derivatives: V_d, a prefiltered step (up to V_d'''), "
                    "and h_d = h_0 + A sin(omega t) (up to h_d'''')")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=1e-3)

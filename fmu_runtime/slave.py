@@ -119,6 +119,7 @@ class TableSlave(Fmi2Slave):
     """An Fmi2Slave whose variables, start values and transfers come from ``TABLE``."""
 
     TABLE = ()
+    author = "hypersonic-cosim"  #: every project FMU's modelDescription author (pythonfmu reads the class attribute)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -16,6 +16,12 @@ def _perturbed():
     return replace(scenario, plant=replace(scenario.plant, vehicle=PERTURBED_VEHICLE))
 
 
+#: (co-simulation signal, the direct loop's column of the same quantity): what the to-the-bit comparisons compare
+PAIRS = (("plant.V", "V"), ("plant.gamma", "gamma"), ("plant.h", "h"), ("plant.alpha", "alpha"), ("plant.q", "q"),
+         ("plant.beta", "beta"), ("plant.beta_dot", "beta_dot"), ("reference.V_d", "V_d"), ("reference.h_d", "h_d"),
+         ("controller.beta_c", "beta_c"), ("controller.delta_e", "delta_e"), ("controller.mu_a", "mu_a"),
+         ("controller.f_a_V", "f_a_V"), ("controller.f_a_h", "f_a_h"), ("controller.S_norm", "S_norm"))
+
 #: name: (scenario, mode of closed_loop.direct.run)
 CASES = {
     "adaptive": (Scenario, "adaptive"),

@@ -11,16 +11,13 @@ import pytest
 
 from cosim import read_results
 from fmu_build.compiled import ROOT, STEP_LOOP, CompileError, compiled_package
+from loop_cases import PAIRS
 
 SUFFIX = sysconfig.get_config_var("EXT_SUFFIX")
 #: the pythonfmu FMUs and the package each ships
 PACKAGES = {"HypersonicPlant.fmu": "fmu_plant", "ReferenceGenerator.fmu": "fmu_reference",
             "AdaptiveSlidingController.fmu": "fmu_controller", "MassesController.fmu": "fmu_controller",
             "CoupledMasses.fmu": "fmu_masses"}
-PAIRS = (("plant.V", "V"), ("plant.h", "h"), ("plant.alpha", "alpha"), ("plant.q", "q"), ("plant.beta", "beta"),
-         ("controller.beta_c", "beta_c"), ("controller.delta_e", "delta_e"), ("controller.mu_a", "mu_a"),
-         ("controller.f_a_V", "f_a_V"), ("controller.f_a_h", "f_a_h"), ("controller.S_norm", "S_norm"),
-         ("reference.V_d", "V_d"), ("reference.h_d", "h_d"))
 
 
 def _fresh(code, *args):
@@ -40,6 +37,12 @@ def test_every_fmu_ships_its_step_loop_compiled_beside_the_unchanged_sources(bui
             path = f"{package}/{module.replace('.', '/')}"
             assert f"resources/{path}{SUFFIX}" in names, path
             assert archive.read(f"resources/{path}.py") == (ROOT / f"{path}.py").read_bytes(), path
+
+
+@pytest.mark.parametrize("fmu", sorted(PACKAGES))
+def test_every_pythonfmu_fmu_names_the_project_as_author_from_the_shared_slave(built_fmus, fmu):
+    from fmpy import read_model_description
+    assert read_model_description(str(built_fmus[fmu])).author == "hypersonic-cosim"
 
 
 LOADED = """

@@ -11,11 +11,8 @@ from closed_loop.envelope import integral_option_overrides
 from closed_loop.metrics import tracking
 from cosim import CoSimulation, CoSimulationError, SystemDescriptionError, read_results, simulate_ssp
 from cosim.ssd import read_system
+from loop_cases import PAIRS
 
-PAIRS = (("plant.V", "V"), ("plant.gamma", "gamma"), ("plant.h", "h"), ("plant.alpha", "alpha"), ("plant.q", "q"),
-         ("plant.beta", "beta"), ("plant.beta_dot", "beta_dot"), ("reference.V_d", "V_d"), ("reference.h_d", "h_d"),
-         ("controller.beta_c", "beta_c"), ("controller.delta_e", "delta_e"), ("controller.mu_a", "mu_a"),
-         ("controller.f_a_V", "f_a_V"), ("controller.f_a_h", "f_a_h"), ("controller.S_norm", "S_norm"))
 COMMAND = str(Path(sys.executable).with_name("hypersonic-cosim"))
 
 
