@@ -11,7 +11,7 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 setup: $(STAMP)
 
 # the virtual environment is (re)made whenever the project's dependencies change
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test,derive,plot,interop]'
@@ -24,6 +24,8 @@ $(STAMP): pyproject.toml
 	touch $@
 
 build: $(STAMP)
+	# the master's compiled loop, again where cosim/stepping.pyx changed since the install built it
+	$(PY) setup.py --quiet build_ext --inplace --build-temp build/setup --build-lib build/setup
 	$(PY) build_fmus.py
 
 # a developer's check before a release: each mutant of tools/mutation_check.py must be killed
@@ -48,7 +50,7 @@ demo: build
 	$(VENV)/bin/hypersonic-cosim montecarlo build/HypersonicLoop.ssp --dispersions ssp/HypersonicLoop/dispersions.toml \
 	  --runs 20 --seed 1 --out results/campaign || [ $$? -eq 1 ]
 
-# the README's campaign: 1,000 runs of the paper scenario (about an hour on 2 cores)
+# the README's campaign: 1,000 runs of the paper scenario (under an hour on 2 cores)
 campaign: build
 	$(VENV)/bin/hypersonic-cosim montecarlo build/HypersonicLoop.ssp --dispersions ssp/HypersonicLoop/dispersions.toml \
 	  --runs 1000 --seed 1 --out results/campaign1000 || [ $$? -eq 1 ]

@@ -205,15 +205,16 @@ def _run(args, interruption):
 def _convert(args):
     import numpy as np
 
-    from .results import open_writer, read_results
+    from .results import BLOCK_ROWS, open_writer, read_results
     try:
         rows = read_results(args.source)
     except (OSError, ValueError) as error:
         raise SystemDescriptionError(f"{args.source}: {error}") from None
     writer = open_writer(args.target, rows.dtype.names[1:])
     try:
-        for row in rows.view(np.float64).reshape(len(rows), -1):
-            writer.record(float(row[0]), row[1:])
+        table = rows.view(np.float64).reshape(len(rows), -1)
+        for block in (table[k:k + BLOCK_ROWS] for k in range(0, len(table), BLOCK_ROWS)):
+            writer.record(block[:, 0], block[:, 1:])
     finally:
         writer.close()
     print(f"{len(rows)} rows -> {args.target}")

@@ -10,8 +10,10 @@
   with every message, so each message reaches the instance that logged it,
   whichever FMU was instantiated last.
 * **Hot path.** ``fmi2GetReal``, ``fmi2SetReal`` and ``fmi2DoStep`` are called
-  through the library's raw ctypes functions with pre-built arguments; the
-  caller checks the returned status (:meth:`FmuInstance.check`).
+  by the master's compiled loop (:mod:`cosim.stepping`) at their addresses
+  in the library (:attr:`FmuInstance.functions`), with the GIL held (a
+  pythonfmu FMU's PyGILState_Ensure then takes it at once); the loop hands
+  back a failed status and :meth:`FmuInstance.check` raises it.
 * **Release.** pythonfmu 0.7.0 FMUs have a teardown fault at process exit:
   a library that is still mapped then (glibc never unmaps the first of several
   pythonfmu libraries in a process: the later ones bind its unique C++
@@ -29,7 +31,7 @@ import logging
 import math
 import os
 import zipfile
-from ctypes import PYFUNCTYPE, byref, c_double, c_int, c_size_t, c_uint, c_void_p, cast
+from ctypes import byref, c_uint, c_void_p, cast
 from pathlib import Path
 
 from fmpy import calloc, extract, free, platform, read_model_description, sharedLibraryExtension
@@ -77,9 +79,8 @@ def _dispatch(environment, instance_name, status, category, message):
 
 
 _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)  # module-level: it must outlive every instance
-#: fmi2GetReal / fmi2SetReal and fmi2DoStep as called on the hot path (status returned as an int)
-_TRANSFER = PYFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
-_DO_STEP = PYFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
+#: the FMI functions of a communication step, called by address from the master's compiled loop
+HOT_PATH = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
 
 
 def _plain(path):
@@ -203,14 +204,10 @@ class FmuInstance:
             self.fmu.freeLibrary()
             self.fmu = None
             raise CoSimulationError(f"{self.name}: {error}: {self.reasons()}", component=self.name) from None
-        # The hot path's own function objects (fmpy's keep theirs). Typed as Python-API functions: ctypes
-        # then keeps the GIL over the call instead of releasing it for a pythonfmu FMU to take straight back
-        # (PyGILState_Ensure in the same thread), and passes the pre-built ctypes arguments unconverted.
+        # where the master's compiled loop (cosim.stepping) calls the hot path's functions
         dll = self.fmu.dll
-        self.component = c_void_p(self.fmu.component)
-        self.get_real = _TRANSFER(cast(dll.fmi2GetReal, c_void_p).value)   # (component, vr[], n, value[])
-        self.set_real = _TRANSFER(cast(dll.fmi2SetReal, c_void_p).value)
-        self.do_step = _DO_STEP(cast(dll.fmi2DoStep, c_void_p).value)      # (component, t, h, noSetPrior)
+        self.component = self.fmu.component  #: the fmi2Component, an address
+        self.functions = {name: cast(getattr(dll, name), c_void_p).value for name in HOT_PATH}
 
     def call(self, time, function, *args):
         """``function(*args)`` of fmpy's FMU2Slave, its failure turned into a :class:`CoSimulationError`."""

@@ -1,7 +1,10 @@
 """Results: which signals are recorded, and where the rows go as they are made.
 
 A result is a table with ``time`` [s] and one float64 column per recorded
-signal, named ``component.variable``. It goes to any of:
+signal, named ``component.variable``. Every recorder takes ``record(times,
+rows)``, a block of rows at a time (``times`` 1-D, ``rows`` 2-D, one row per
+time: arrays the caller reuses, so a recorder copies what it keeps). It goes
+to any of:
 
 * memory (:class:`MemoryRecorder`): the structured numpy array that
   :func:`cosim.simulate_ssp` returns, as fmpy's ``simulate_fmu`` does;
@@ -11,8 +14,9 @@ signal, named ``component.variable``. It goes to any of:
   killed keeps what it had written; one that fails with an error also writes
   its last partial batch. Readable by pyarrow, pandas, polars, R and Julia;
 * CSV (``.csv``): the FMI cross-check layout that fmpy's ``read_csv`` reads,
-  each value with repr's shortest round-trip digits (exact), flushed every
-  64 KiB and at the end. Formatting costs about 20 us a row of 42 values,
+  each value with repr's shortest round-trip digits (exact), written as each
+  block is handed over (a killed run loses at most its last 1,000 rows),
+  flushed every 64 KiB and at the end. Formatting costs about 20 us a row of 42 values,
   against 0.4 us for the Arrow stream (``benchmarks/closed_loop_speed.py``).
 
 :func:`read_results` reads either back as a structured array.
@@ -25,6 +29,8 @@ import numpy as np
 from .errors import SystemDescriptionError
 
 FORMATS = {".arrows": "arrow", ".csv": "csv"}
+#: rows a recorder is handed at a time by a run (and the Arrow stream's batch)
+BLOCK_ROWS = 1000
 
 
 def select_signals(signals, patterns):
@@ -58,10 +64,11 @@ class MemoryRecorder:
         self._data = np.empty((capacity, 1 + len(self.names)))
         self._rows = 0
 
-    def record(self, time, row):
-        self._data[self._rows, 0] = time
-        self._data[self._rows, 1:] = row
-        self._rows += 1
+    def record(self, times, rows):
+        k, end = self._rows, self._rows + len(times)
+        self._data[k:end, 0] = times
+        self._data[k:end, 1:] = rows
+        self._rows = end
 
     def result(self):
         return self._data[:self._rows].copy().view(result_dtype(self.names)).reshape(-1)
@@ -80,9 +87,10 @@ class CsvWriter:
         self._format = ",".join(["%r"] * (1 + len(names))) + "\n"
         self.rows = 0
 
-    def record(self, time, row):
-        self._file.write(self._format % (time, *row.tolist()))
-        self.rows += 1
+    def record(self, times, rows):
+        form = self._format
+        self._file.write("".join(form % (t, *row) for t, row in zip(times.tolist(), rows.tolist())))
+        self.rows += len(times)
 
     def close(self):
         self._file.close()
@@ -91,7 +99,7 @@ class CsvWriter:
 class ArrowStreamWriter:
     """Record batches of ``batch_rows`` rows to an Arrow IPC stream."""
 
-    def __init__(self, path, names, batch_rows=1000):
+    def __init__(self, path, names, batch_rows=BLOCK_ROWS):
         import pyarrow as pa
         self._pa = pa
         self.path = Path(path)
@@ -103,14 +111,18 @@ class ArrowStreamWriter:
         self._rows = 0      # in the block
         self.rows = 0       # in all
 
-    def record(self, time, row):
-        k = self._rows
-        self._times[k] = time
-        self._block[:, k] = row
-        self._rows = k + 1
-        self.rows += 1
-        if self._rows == len(self._times):
-            self._flush()
+    def record(self, times, rows):
+        done = 0
+        while done < len(times):  # into the batch, a whole batch written as soon as it is full
+            k = self._rows
+            take = min(len(times) - done, len(self._times) - k)
+            self._times[k:k + take] = times[done:done + take]
+            self._block[:, k:k + take] = rows[done:done + take].T
+            self._rows = k + take
+            done += take
+            if self._rows == len(self._times):
+                self._flush()
+        self.rows += len(times)
 
     def _flush(self):
         if self._rows:

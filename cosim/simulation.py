@@ -22,6 +22,8 @@ Sequence (FMI 2.0 co-simulation):
    schedule's order (:mod:`cosim.schedule`), exitInitializationMode, propagate.
 3. A step from t_k: every FMU's doStep over [t_k, t_k + h], then propagate at
    t_k+1 = t_0 + (k + 1) h (time from the step count, never a running sum).
+   The steps run in C (:mod:`cosim.stepping`), a block of rows at a time:
+   the recorders get each block as it is made.
 
 No global state: a run is a function of the system, its parameters and the
 options, so runs can go to worker processes. An FMU that returns discard,
@@ -31,14 +33,15 @@ reason; rows already recorded are kept.
 import math
 import shutil
 import tempfile
-from ctypes import c_double
 from pathlib import Path
 from typing import NamedTuple
+
+import numpy as np
 
 from .checks import check_connectors, driven_inputs, parameter_values, split_name, typed_value
 from .errors import SystemDescriptionError
 from .fmu import FmuInstance
-from .results import MemoryRecorder, open_writer, select_signals
+from .results import BLOCK_ROWS, MemoryRecorder, open_writer, select_signals
 from .schedule import ALGORITHMS, plan
 from .ssd import SystemDescription, read_system
 from .transfers import Transfers, signal_names
@@ -189,35 +192,35 @@ class CoSimulation:
     def advance(self, count, recorders=(), every=1, selection=None, progress=None):
         """The loop: ``count`` steps, recording after every ``every``-th and after the last.
 
-        ``recorders`` take ``record(time, row)``, ``row`` the values of ``selection``
-        (indices into :attr:`signals`; None: all). ``progress(k, count)`` is called
-        about 200 times. The state before the first step is not recorded here.
+        ``recorders`` take ``record(times, rows)``: blocks of up to :data:`BLOCK_ROWS` rows, ``times`` [s]
+        and ``rows`` the values of ``selection`` (indices into :attr:`signals`; None: all), arrays that are
+        reused for the next block. A block is handed over as soon as it is made, and before a failure is
+        raised. ``progress(k, count)`` is called about 200 times. The state before the first step is not
+        recorded here.
         """
         if self.steps is not None and self._k + count > self.steps:
             raise SystemDescriptionError(f"{count} more steps of {self.step_size!r} s from t = {self.time!r} s pass "
                                          f"the stop time {self.stop_time!r} s")
-        t0, h, values = self.start_time, self.step_size, self._transfers.values
-        instances = [(i, i.do_step, i.component) for i in self.instances.values()]
-        step_size = c_double(h)
-        propagate = self._transfers.propagate
+        loop = self._transfers.loop
         report = max(1, count // 200)
-        k0 = self._k
-        for j in range(1, count + 1):
-            t = t0 + self._k * h
-            now = c_double(t)
-            for instance, do_step, component in instances:
-                status = do_step(component, now, step_size, 1)
-                if status:
-                    instance.check(status, "fmi2DoStep", t)
-            self._k += 1
-            self.time = t0 + self._k * h
-            propagate(self.time)
-            if j % every == 0 or j == count:
-                row = values if selection is None else values[selection]
+        chunk = BLOCK_ROWS * every if progress is None else min(BLOCK_ROWS * every, report)
+        times = np.empty(chunk // every + 1)
+        rows = np.empty((len(times), loop.size))
+        done = 0
+        while done < count:
+            made, recorded, failure = loop.advance(self._k, done, min(chunk, count - done), count, self.start_time,
+                                                   self.step_size, every, times, rows)
+            self._k += made
+            done += made
+            self.time = self.start_time + self._k * self.step_size
+            if recorded:
+                block = rows[:recorded] if selection is None else rows[:recorded, selection]
                 for recorder in recorders:
-                    recorder.record(self.time, row)
-            if progress is not None and (j % report == 0 or j == count):
-                progress(self._k - k0, count)
+                    recorder.record(times[:recorded], block)
+            if failure is not None:
+                self._transfers.fail(*failure)
+            if progress is not None and (done % report == 0 or done == count):
+                progress(done, count)
         return self.time
 
     def record(self, recorders, selection=None):
@@ -225,7 +228,7 @@ class CoSimulation:
         values = self._transfers.values
         row = values if selection is None else values[selection]
         for recorder in recorders:
-            recorder.record(self.time, row)
+            recorder.record(np.array([self.time]), row.reshape(1, -1))
 
     # -- values -------------------------------------------------------------
     def get(self, name):

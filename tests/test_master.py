@@ -151,7 +151,8 @@ def test_reset_runs_again_on_the_same_instances(system, paper_run):
 @pytest.mark.parametrize("suffix", [".arrows", ".csv"])
 def test_result_files_read_back_exactly(system, tmp_path, suffix):
     out = tmp_path / f"results{suffix}"
-    data = simulate_ssp(system, stop_time=0.2, output_file=out)
+    data = simulate_ssp(system, stop_time=2.5, output_file=out)  # 2,501 rows: blocks of 1,000 and a part
+    assert len(data) == 2501
     back = read_results(out)
     assert back.dtype.names == data.dtype.names
     assert np.array_equal(back.view(np.float64), data.view(np.float64))

@@ -20,6 +20,8 @@ from typing import NamedTuple
 ROOT = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 DERIVE = (PYTHON, "-m", "fmu_build.derive")
+LOOP = (PYTHON, "setup.py", "--quiet", "build_ext", "--inplace", "--build-temp", "build/setup", "--build-lib",
+        "build/setup")  # the master's compiled loop, as make build rebuilds it
 
 
 class Mutant(NamedTuple):
@@ -101,6 +103,16 @@ MUTANTS = (
            "    drawn = draw(job.dispersions, job.seed, job.index)\n",
            "    metrics = _metric_function(job.metrics)\n    drawn = draw(job.dispersions, job.seed, job.index)\n",
            ("tests/test_compiled_cores.py",)),
+    Mutant("the master's loop stops at a warning", "cosim/stepping.pyx", "if status[0] > WARNING:",
+           "if status[0] >= WARNING:", ("tests/test_master_loop.py",), LOOP),
+    Mutant("the master's loop records no last row off the output interval", "cosim/stepping.pyx",
+           "if j % every == 0 or j == count:", "if j % every == 0:", ("tests/test_master_loop.py",), LOOP),
+    Mutant("the master's loop drops the unit conversion", "cosim/stepping.pyx",
+           "call.factor[j] * values[call.sources[j]] + call.offset[j]", "values[call.sources[j]]",
+           ("tests/test_master_loop.py",), LOOP),
+    Mutant("the master's loop counts a failed doStep as made", "cosim/stepping.pyx",
+           "return j - 1 - done, recorded, (STEP", "return j - done, recorded, (STEP",
+           ("tests/test_master_loop.py",), LOOP),
 )
 
 
