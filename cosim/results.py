@@ -15,8 +15,8 @@ to any of:
   its last partial batch. Readable by pyarrow, pandas, polars, R and Julia;
 * CSV (``.csv``): the FMI cross-check layout that fmpy's ``read_csv`` reads,
   each value with repr's shortest round-trip digits (exact), written as each
-  block is handed over (a killed run loses at most its last 1,000 rows),
-  flushed every 64 KiB and at the end. Formatting costs about 20 us a row of 42 values,
+  block is handed over, flushed every 64 KiB and at the end (a killed run
+  loses its last block, up to 1,000 rows, and what the buffer held). Formatting costs about 20 us a row of 42 values,
   against 0.4 us for the Arrow stream (``benchmarks/closed_loop_speed.py``).
 
 :func:`read_results` reads either back as a structured array.

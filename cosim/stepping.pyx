@@ -3,10 +3,11 @@
 through the FMUs' own function pointers.
 
 The loop is the only hot code of the master. Written in Python it paid, at
-each of the 8 or so FMI calls of a communication step, a ctypes call (about
-0.7 us), a closure call and the gather of its arguments, and per recorded
-row two numpy assignments: about 10 us a step, a fifth of the paper
-scenario's run. Here a call is an indirect C call on arguments laid out
+each of the 8 FMI calls of a communication step of the paper scenario, a
+ctypes call (about 0.7 us), a closure call and the gather of its arguments,
+and per recorded row a recorder's call and two numpy assignments: the
+master's step went from 64 to 87 us with it to 44 to 47 us without
+(benchmarks/closed_loop_speed.py, five runs each). Here a call is an indirect C call on arguments laid out
 once (:class:`cosim.transfers.Transfers` builds the table); the arithmetic
 is the Python loop's, operation by operation (the time t0 + k h from the
 step count; factor * value + offset where a connection converts units;
