@@ -132,9 +132,8 @@ cdef class StepLoop:
         cdef Py_ssize_t i, m, recorded = 0
         cdef Py_ssize_t failed
         cdef int status = 0
-        cdef double t
+        cdef double t = t0 + k * h  # every time from the step count, never a running sum
         for j in range(done + 1, done + n + 1):
-            t = t0 + k * h
             for i in range(self.n_steps):
                 status = self.steps[i].function(self.steps[i].component, t, h, 1)
                 if status > WARNING:
