@@ -226,6 +226,14 @@ class FmuInstance:
             raise CoSimulationError(f"{self.name} at t = {time!r} s: {what} failed with status {status} ({name}): "
                                     f"{self.reasons()}", time, self.name)
 
+    def refuse_pending(self, exception, status, what, time):
+        """Raise :class:`CoSimulationError` for a ``what`` that returned ``status`` with ``exception`` left
+        pending in this interpreter (a Python FMU that broke the C API: its result cannot be trusted)."""
+        name = STATUS[status] if 0 <= status < len(STATUS) else str(status)
+        raise CoSimulationError(f"{self.name} at t = {time!r} s: {what} returned status {status} ({name}) with "
+                                f"a Python exception left pending: {type(exception).__name__}: "
+                                f"{one_line(exception)}: {self.reasons()}", time, self.name) from exception
+
     def reasons(self):
         """The last messages the FMU logged above status ok, or "no message logged"."""
         logged = [f"[{status.upper()}] {text}" for status, text in self.log if status != "ok"]

@@ -14,11 +14,13 @@ step count; factor * value + offset where a connection converts units;
 compiled without fused multiply-add), so a run gives the same bits.
 
 Nothing here knows a model: it calls FMI functions in the schedule's order
-(:mod:`cosim.schedule`) and copies doubles. A status above fmi2Warning stops
-the loop where it is and is handed back, with the call and the time, for
-the Python side to raise with the FMU's logged reason (after recording the
-rows already made).
+(:mod:`cosim.schedule`) and copies doubles. A status above fmi2Warning, or
+a Python exception a call left pending, stops the loop where it is and is
+handed back, with the call and the time, for the Python side to raise with
+the FMU's logged reason (after recording the rows already made).
 """
+from cpython.exc cimport PyErr_Fetch, PyErr_NormalizeException, PyErr_Occurred
+from cpython.ref cimport PyObject, Py_XDECREF
 from libc.stdlib cimport free, malloc
 
 # FMI 2.0 (fmi2FunctionTypes.h): fmi2GetReal/fmi2SetReal(c, vr[], nvr, value[]); fmi2DoStep(c, t, h, noSetPrior)
@@ -29,6 +31,31 @@ cdef int WARNING = 1  # fmi2Warning: the call went through; anything above stops
 
 #: what a failure names: a transfer call of the table, or the doStep of an FMU
 CALL, STEP = "call", "step"
+
+
+cdef inline bint _stops(int status) noexcept:
+    """A status above fmi2Warning, or a Python exception left pending by the call: a Python FMU in this
+    process that broke the C API (pythonfmu 0.7.0 returns fmi2OK when a get_real's value is no number,
+    with the TypeError still set). Left pending, it would surface later as some unrelated SystemError."""
+    return status > WARNING or PyErr_Occurred() != NULL
+
+
+cdef tuple _failure(str kind, Py_ssize_t index, int status, double time):
+    """``(kind, index, status, time, exception)``: the exception a call left pending (taken, so the
+    interpreter goes on cleanly), or None."""
+    cdef PyObject* error_type = NULL
+    cdef PyObject* error = NULL
+    cdef PyObject* trace = NULL
+    pending = None
+    if PyErr_Occurred() != NULL:
+        PyErr_Fetch(&error_type, &error, &trace)
+        PyErr_NormalizeException(&error_type, &error, &trace)
+        if error != NULL:
+            pending = <object>error
+        Py_XDECREF(error_type)
+        Py_XDECREF(error)
+        Py_XDECREF(trace)
+    return kind, index, status, time, pending
 
 
 cdef struct Transfer:
@@ -106,15 +133,16 @@ cdef class StepLoop:
                     for j in range(call.n):
                         call.buffer[j] = call.factor[j] * values[call.sources[j]] + call.offset[j]
             status[0] = call.function(call.component, call.vrs, call.n, call.buffer)
-            if status[0] > WARNING:
+            if _stops(status[0]):
                 return i
         return -1
 
-    def propagate(self):
-        """One communication point's gets and sets: None, or ``(CALL, index, status)`` of the call that failed."""
+    def propagate(self, double time):
+        """One communication point's gets and sets (at ``time``): None, or the failure of the call that
+        failed, as :meth:`advance` gives it."""
         cdef int status = 0
         cdef Py_ssize_t failed = self._propagate(&status)
-        return None if failed < 0 else (CALL, failed, status)
+        return None if failed < 0 else _failure(CALL, failed, status, time)
 
     def advance(self, long long k, long long done, long long n, long long count, double t0, double h,
                 long long every, double[::1] times, double[:, ::1] rows):
@@ -122,8 +150,9 @@ cdef class StepLoop:
 
         After each step, at t_k+1, a propagation; the values are recorded into ``times`` and ``rows``
         after every ``every``-th step of the run and after its last. Returns ``(steps made, rows recorded,
-        failure)``, failure None or ``(CALL or STEP, index, status, time)``: a failed doStep is not counted
-        as made, a failed propagation is (the FMUs are at the new time).
+        failure)``, failure None or ``(CALL or STEP, index, status, time, exception)`` (the exception a
+        call left pending, or None): a failed doStep is not counted as made, a failed propagation is (the
+        FMUs are at the new time).
         """
         if rows.shape[1] != self.size or rows.shape[0] < n // every + 1 or times.shape[0] < rows.shape[0]:
             raise ValueError(f"{n} steps recorded every {every} need at least {n // every + 1} rows of "
@@ -136,13 +165,13 @@ cdef class StepLoop:
         for j in range(done + 1, done + n + 1):
             for i in range(self.n_steps):
                 status = self.steps[i].function(self.steps[i].component, t, h, 1)
-                if status > WARNING:
-                    return j - 1 - done, recorded, (STEP, i, status, t)
+                if _stops(status):
+                    return j - 1 - done, recorded, _failure(STEP, i, status, t)
             k += 1
             t = t0 + k * h
             failed = self._propagate(&status)
             if failed >= 0:
-                return j - done, recorded, (CALL, failed, status, t)
+                return j - done, recorded, _failure(CALL, failed, status, t)
             if j % every == 0 or j == count:
                 times[recorded] = t
                 for m in range(self.size):

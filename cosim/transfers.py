@@ -64,11 +64,13 @@ class Transfers:
 
     def propagate(self, time):
         """Every get and set of one communication point, in the schedule's order."""
-        failure = self.loop.propagate()
+        failure = self.loop.propagate(time)
         if failure is not None:
-            self.fail(*failure, time)
+            self.fail(*failure)
 
-    def fail(self, kind, index, status, time):
+    def fail(self, kind, index, status, time, pending):
         """Raise the :class:`~cosim.errors.CoSimulationError` of a failure the loop handed back."""
         instance, what = self._calls[index] if kind == CALL else (self._stepping[index], "fmi2DoStep")
+        if pending is not None:
+            instance.refuse_pending(pending, status, what, time)
         instance.check(status, what, time)

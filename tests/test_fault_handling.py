@@ -10,6 +10,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -183,3 +184,40 @@ def test_the_stepping_form_refuses_to_set_a_driven_input_or_an_output(system_fol
         with pytest.raises(SystemDescriptionError,
                            match=r"plant.V \(causality output, type Real\): only Real inputs can be set"):
             sim.set("plant.V", 1.0)
+
+
+#: the reference FMU's pythonfmu script, with a subclass (pythonfmu takes the deepest) whose values stop
+#: being numbers after 1,500 steps: pythonfmu 0.7.0 then returns fmi2OK with Python's TypeError left set
+BROKEN_REFERENCE = '''from fmu_reference.fmi.slave import hold_script_globals
+
+hold_script_globals(globals())
+from fmu_reference.adapter import ReferenceGenerator  # noqa: E402
+
+
+class BrokenReference(ReferenceGenerator):
+    reads = 0
+
+    def get_real(self, vrs):
+        values = super().get_real(vrs)
+        self.reads += 1  # two propagations at initialization, then one a step
+        return ["not a number"] * len(values) if self.reads > 1502 else values
+'''
+
+
+def test_an_fmu_that_leaves_a_python_exception_pending_stops_the_run_naming_it(system_folder, tmp_path):
+    fmu = system_folder / "resources" / "ReferenceGenerator.fmu"
+    with zipfile.ZipFile(fmu) as z:
+        entries = {i.filename: z.read(i) for i in z.infolist()}
+    entries["resources/ReferenceGenerator_fmu.py"] = BROKEN_REFERENCE.encode()
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in entries.items():
+            z.writestr(name, data)
+    out = tmp_path / "results.arrows"
+    with pytest.raises(CoSimulationError) as error:
+        simulate_ssp(system_folder, stop_time=3.0, output_file=out)
+    assert str(error.value) == (f"reference at t = {1501 * 1e-3!r} s: fmi2GetReal returned status 0 (ok) with a Python "
+                                "exception left pending: TypeError: must be real number, not str: no message "
+                                "logged")
+    assert isinstance(error.value.__cause__, TypeError)
+    rows = read_results(out)  # the start and the 1,500 steps before, across a block boundary
+    assert len(rows) == 1501 and rows["time"][-1] == 1500 * 1e-3

@@ -88,9 +88,9 @@ def test_a_chunk_of_a_run_counts_the_runs_steps_not_its_own():
 
 
 @pytest.mark.parametrize("fail, expected", [
-    ((12, 3), (2, (STEP, 1, 3, 0.1 + 2 * 0.003))),   # b's doStep of the third step: not made
-    ((14, 2), (3, (CALL, 1, 2, 0.1 + 3 * 0.003))),   # the set after it: made, the FMUs at the new time
-    ((14, 4), (3, (CALL, 1, 4, 0.1 + 3 * 0.003))),
+    ((12, 3), (2, (STEP, 1, 3, 0.1 + 2 * 0.003, None))),   # b's doStep of the third step: not made
+    ((14, 2), (3, (CALL, 1, 2, 0.1 + 3 * 0.003, None))),   # the set after it: made, the FMUs at the new time
+    ((14, 4), (3, (CALL, 1, 4, 0.1 + 3 * 0.003, None))),
     ((14, 1), (10, None)),                          # a warning goes on
 ])
 def test_a_failure_stops_the_loop_at_that_call_and_names_it(fail, expected):
@@ -104,10 +104,10 @@ def test_a_failure_stops_the_loop_at_that_call_and_names_it(fail, expected):
 
 def test_a_propagation_alone_makes_the_transfers_and_names_a_failure():
     fake = FakeSystem(fail=(2, 3))
-    assert fake.loop.propagate() == (CALL, 1, 3)
+    assert fake.loop.propagate(1.5) == (CALL, 1, 3, 1.5, None)
     assert fake.log == [("get", 1, [7, 8]), ("set", 2, 0.5)]
     fake.fail = None
-    assert fake.loop.propagate() is None and len(fake.log) == 5
+    assert fake.loop.propagate(1.5) is None and len(fake.log) == 5
 
 
 def test_too_few_rows_for_the_chunk_are_refused_before_any_call():

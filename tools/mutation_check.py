@@ -113,6 +113,10 @@ MUTANTS = (
     Mutant("the master's loop counts a failed doStep as made", "cosim/stepping.pyx",
            "return j - 1 - done, recorded, (STEP", "return j - done, recorded, (STEP",
            ("tests/test_master_loop.py",), LOOP),
+    Mutant("the master's loop ignores a Python exception an FMU left pending", "cosim/stepping.pyx",
+           "return status > WARNING or PyErr_Occurred() != NULL", "return status > WARNING",
+           ("tests/test_fault_handling.py::test_an_fmu_that_leaves_a_python_exception_pending_stops_the_run_naming_it",),
+           LOOP),
 )
 
 
