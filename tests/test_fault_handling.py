@@ -186,7 +186,7 @@ def test_the_stepping_form_refuses_to_set_a_driven_input_or_an_output(system_fol
             sim.set("plant.V", 1.0)
 
 
-#: the reference FMU's pythonfmu script, with a subclass (pythonfmu takes the deepest) whose values stop
+#: the reference FMU's pythonfmu script with a subclass (pythonfmu takes the deepest) whose values stop
 #: being numbers after 1,500 steps: pythonfmu 0.7.0 then returns fmi2OK with Python's TypeError left set
 BROKEN_REFERENCE = '''from fmu_reference.fmi.slave import hold_script_globals
 
@@ -208,7 +208,10 @@ def test_an_fmu_that_leaves_a_python_exception_pending_stops_the_run_naming_it(s
     fmu = system_folder / "resources" / "ReferenceGenerator.fmu"
     with zipfile.ZipFile(fmu) as z:
         entries = {i.filename: z.read(i) for i in z.infolist()}
-    entries["resources/ReferenceGenerator_fmu.py"] = BROKEN_REFERENCE.encode()
+    # under a module name of its own: pythonfmu imports the script by name, and this process may already
+    # hold the reference's own script under its name
+    entries["resources/BrokenReference_fmu.py"] = BROKEN_REFERENCE.encode()
+    entries["resources/slavemodule.txt"] = b"BrokenReference_fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
         for name, data in entries.items():
             z.writestr(name, data)
