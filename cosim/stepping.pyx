@@ -6,9 +6,10 @@ The loop is the only hot code of the master. Written in Python it paid, at
 each of the 8 FMI calls of a communication step of the paper scenario, a
 ctypes call (about 0.7 us), a closure call and the gather of its arguments,
 and per recorded row a recorder's call and two numpy assignments: the
-master's step went from 64 to 87 us with it to 44 to 47 us without
-(benchmarks/closed_loop_speed.py, five runs each). Here a call is an indirect C call on arguments laid out
-once (:class:`cosim.transfers.Transfers` builds the table); the arithmetic
+paper scenario's step cost 64 to 87 us with it, 43.5 to 46.9 us without
+(benchmarks/closed_loop_speed.py, five and six runs). Here a call is an
+indirect C call on arguments laid out once
+(:class:`cosim.transfers.Transfers` builds the table); the arithmetic
 is the Python loop's, operation by operation (the time t0 + k h from the
 step count; factor * value + offset where a connection converts units;
 compiled without fused multiply-add), so a run gives the same bits.
