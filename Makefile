@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 # Debian packages are installed with apt-get: as root directly, otherwise through sudo
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup build test demo campaign bench mutants clean
+.PHONY: setup loop build test demo campaign bench mutants clean
 
 setup: $(STAMP)
 
@@ -23,9 +23,11 @@ $(STAMP): pyproject.toml setup.py
 	$(PY) -c "import ecospy, pathlib; [p.chmod(0o755) for p in (pathlib.Path(ecospy.__file__).parent / 'binaries').iterdir() if p.suffix in ('', '.so')]"
 	touch $@
 
-build: $(STAMP)
-	# the master's compiled loop, again where cosim/stepping.pyx changed since the install built it
+# the master's compiled loop, again where cosim/stepping.pyx changed since the install built it
+loop: $(STAMP)
 	$(PY) setup.py --quiet build_ext --inplace --build-temp build/setup --build-lib build/setup
+
+build: loop
 	$(PY) build_fmus.py
 
 # a developer's check before a release: each mutant of tools/mutation_check.py must be killed

@@ -16,8 +16,9 @@ to any of:
 * CSV (``.csv``): the FMI cross-check layout that fmpy's ``read_csv`` reads,
   each value with repr's shortest round-trip digits (exact), written as each
   block is handed over, flushed every 64 KiB and at the end (a killed run
-  loses its last block, up to 1,000 rows, and what the buffer held). Formatting costs about 20 us a row of 42 values,
-  against 0.4 us for the Arrow stream (``benchmarks/closed_loop_speed.py``).
+  loses its last block, up to 1,000 rows, and what the buffer held).
+  Formatting costs about 27 us a row of 47 values, against 0.8 us for the
+  Arrow stream (the paper scenario's rows, in blocks of 1,000).
 
 :func:`read_results` reads either back as a structured array.
 """

@@ -203,7 +203,9 @@ class CoSimulation:
                                          f"the stop time {self.stop_time!r} s")
         loop = self._transfers.loop
         report = max(1, count // 200)
-        chunk = BLOCK_ROWS * every if progress is None else min(BLOCK_ROWS * every, report)
+        chunk = min(count, BLOCK_ROWS * every)  # steps per return to Python
+        if progress is not None:
+            chunk = min(chunk, report)  # progress reported, and Ctrl-C taken, between chunks
         times = np.empty(chunk // every + 1)
         rows = np.empty((len(times), loop.size))
         done = 0

@@ -49,13 +49,15 @@ class Transfers:
                 feeds = [source[(batch.component, v)] for v in batch.variables]
                 sources = (c_ssize_t * n)(*(self.index[".".join(c.start)] for c in feeds))
                 buffer = (c_double * n)()
-                factor = (c_double * n)(*(c.factor for c in feeds))
-                offset = (c_double * n)(*(c.offset for c in feeds))
-                scaled = any(c.factor != 1.0 or c.offset != 0.0 for c in feeds)
-                owned += [sources, buffer, factor, offset]
+                owned += [sources, buffer]
+                conversion = (0, 0)  # most connections convert nothing: no factor and offset to apply
+                if any(c.factor != 1.0 or c.offset != 0.0 for c in feeds):
+                    factor = (c_double * n)(*(c.factor for c in feeds))
+                    offset = (c_double * n)(*(c.offset for c in feeds))
+                    owned += [factor, offset]
+                    conversion = (addressof(factor), addressof(offset))
                 table.append((True, instance.functions["fmi2SetReal"], instance.component, addressof(vrs), n,
-                              addressof(buffer), addressof(sources), addressof(factor) if scaled else 0,
-                              addressof(offset) if scaled else 0))
+                              addressof(buffer), addressof(sources), *conversion))
                 self._calls.append((instance, "fmi2SetReal"))
             owned.append(vrs)
         self._stepping = list(instances.values())

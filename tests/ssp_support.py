@@ -1,4 +1,5 @@
-"""Editing a copy of the HypersonicLoop system for the SSP tests."""
+"""Editing a copy of the HypersonicLoop system (its SSD, its FMUs) for the SSP and fault tests."""
+import zipfile
 from pathlib import Path
 
 from lxml import etree
@@ -27,3 +28,15 @@ def connector(root, component, name):
     """The ssd:Connector element ``component.name``."""
     return next(c for c in root.iterfind(f".//ssd:Component[@name='{component}']/ssd:Connectors/ssd:Connector", NS)
                 if c.get("name") == name)
+
+
+def rebuilt_fmu(source, change):
+    """The bytes of the FMU ``source`` with its entries passed through ``change({name: bytes})``."""
+    with zipfile.ZipFile(source) as z:
+        entries = {i.filename: z.read(i) for i in z.infolist()}
+    entries = change(entries)
+    target = source.with_suffix(".rebuilt")
+    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in entries.items():
+            z.writestr(name, data)
+    return target.read_bytes()

@@ -6,7 +6,6 @@ run`` in process: nothing may be instantiated (``no_fmu_loaded``), nothing
 written, and standard error must be exactly one line holding the expected
 words. A traceback, a second line or an FMU loaded fails the case.
 """
-import resource
 import subprocess
 import sys
 import time
@@ -20,7 +19,7 @@ from lxml import etree
 
 from cosim.cli import main
 from cosim.ssd import NS
-from ssp_support import connection_to, edit_ssd
+from ssp_support import connection_to, edit_ssd, rebuilt_fmu
 
 PLANT_FMU = "resources/HypersonicPlant.fmu"
 
@@ -53,18 +52,6 @@ def pack(folder, archive, replace=None, compression=zipfile.ZIP_DEFLATED):
                 name = path.relative_to(folder).as_posix()
                 z.writestr(name, replace.get(name, path.read_bytes()))
     return archive
-
-
-def rebuilt_fmu(source, change):
-    """The bytes of the FMU ``source`` with its entries passed through ``change({name: bytes})``."""
-    with zipfile.ZipFile(source) as z:
-        entries = {i.filename: z.read(i) for i in z.infolist()}
-    entries = change(entries)
-    target = source.with_suffix(".rebuilt")
-    with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as z:
-        for name, data in entries.items():
-            z.writestr(name, data)
-    return target.read_bytes()
 
 
 def _base_unit(root, name):
@@ -292,6 +279,12 @@ def test_a_spoilt_archive_is_refused_in_one_line(system_folder, no_fmu_loaded, c
     refused(["run", archive, "--stop-time", "0.01", "--out", tmp_path / "out"], capsys, str(archive), expected)
 
 
+#: runs the command of its arguments, passes on its standard error and exit code, prints its peak RSS [kB]
+_PEAK_OF_CHILD = ("import resource, subprocess, sys; done = subprocess.run(sys.argv[1:], capture_output=True, "
+                  "text=True); sys.stderr.write(done.stderr); "
+                  "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss); sys.exit(done.returncode)")
+
+
 def test_a_one_gigabyte_bomb_is_refused_quickly_in_little_memory(system_folder, tmp_path):
     """The SSD itself 1 GiB of zeros in a few MB: refused from the archive's directory, nothing inflated."""
     archive = tmp_path / "bomb.ssp"
@@ -302,10 +295,13 @@ def test_a_one_gigabyte_bomb_is_refused_quickly_in_little_memory(system_folder, 
     _zeros_entry(archive, "SystemStructure.ssd", 2**30)
     assert archive.stat().st_size < 8 * 2**20
     started = time.perf_counter()
-    result = subprocess.run([Path(sys.executable).with_name("hypersonic-cosim"), "run", archive, "--out",
-                             tmp_path / "out"], capture_output=True, text=True, timeout=120)
+    # through a process of its own whose only child is the run: RUSAGE_CHILDREN here would be the largest
+    # of every child this test session has waited for
+    result = subprocess.run([sys.executable, "-c", _PEAK_OF_CHILD, Path(sys.executable).with_name("hypersonic-cosim"),
+                             "run", archive, "--out", tmp_path / "out"], capture_output=True, text=True, timeout=120)
     elapsed = time.perf_counter() - started
-    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024  # kB on Linux
+    peak = int(result.stdout) * 1024  # kB on Linux
+    print(f"refused in {elapsed:.2f} s at {peak / 1e6:.0f} MB peak")
     assert result.returncode == 2, result.stderr
     assert result.stderr.count("\n") == 1 and "'SystemStructure.ssd' unpacks" in result.stderr, result.stderr
     assert peak < 300 * 2**20, peak

@@ -10,7 +10,6 @@ import subprocess
 import sys
 import tempfile
 import time
-import zipfile
 from pathlib import Path
 
 import pytest
@@ -19,7 +18,7 @@ from cosim import simulate_ssp
 from cosim.errors import CoSimulationError
 from cosim.results import read_results
 from cosim.ssd import NS
-from ssp_support import edit_ssd
+from ssp_support import edit_ssd, rebuilt_fmu
 
 COMPONENTS = ("reference", "controller", "plant")
 
@@ -205,16 +204,13 @@ class BrokenReference(ReferenceGenerator):
 
 
 def test_an_fmu_that_leaves_a_python_exception_pending_stops_the_run_naming_it(system_folder, tmp_path):
+    def broken(entries):
+        # under a module name of its own: pythonfmu imports the script by name, and this process may already
+        # hold the reference's own script under its name
+        return {**entries, "resources/BrokenReference_fmu.py": BROKEN_REFERENCE.encode(),
+                "resources/slavemodule.txt": b"BrokenReference_fmu"}
     fmu = system_folder / "resources" / "ReferenceGenerator.fmu"
-    with zipfile.ZipFile(fmu) as z:
-        entries = {i.filename: z.read(i) for i in z.infolist()}
-    # under a module name of its own: pythonfmu imports the script by name, and this process may already
-    # hold the reference's own script under its name
-    entries["resources/BrokenReference_fmu.py"] = BROKEN_REFERENCE.encode()
-    entries["resources/slavemodule.txt"] = b"BrokenReference_fmu"
-    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
-        for name, data in entries.items():
-            z.writestr(name, data)
+    fmu.write_bytes(rebuilt_fmu(fmu, broken))
     out = tmp_path / "results.arrows"
     with pytest.raises(CoSimulationError) as error:
         simulate_ssp(system_folder, stop_time=3.0, output_file=out)

@@ -3,10 +3,12 @@ sequence, on fake FMI functions (ctypes callbacks); and that a run of the real s
 import math
 import sys
 from ctypes import CFUNCTYPE, POINTER, addressof, c_double, c_int, c_size_t, c_ssize_t, c_uint, c_void_p, cast
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import cosim
 import cosim.stepping
 from cosim import CoSimulation
 from cosim.results import BLOCK_ROWS, MemoryRecorder
@@ -119,7 +121,7 @@ def test_too_few_rows_for_the_chunk_are_refused_before_any_call():
 
 def _master_calls(sim, steps):
     """Calls of Python functions of the master (cosim) while ``sim`` advances ``steps`` steps, recording."""
-    folder = str(cosim.stepping.__file__).rsplit("/", 1)[0]
+    folder = str(Path(cosim.__file__).parent)
     counted = []
 
     def hook(frame, event, arg):

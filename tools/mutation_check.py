@@ -20,8 +20,7 @@ from typing import NamedTuple
 ROOT = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 DERIVE = (PYTHON, "-m", "fmu_build.derive")
-LOOP = (PYTHON, "setup.py", "--quiet", "build_ext", "--inplace", "--build-temp", "build/setup", "--build-lib",
-        "build/setup")  # the master's compiled loop, as make build rebuilds it
+LOOP = ("make", "--silent", "loop")  # the master's compiled loop rebuilt (cosim/stepping.pyx)
 
 
 class Mutant(NamedTuple):
