@@ -6,15 +6,15 @@ STAMP := $(VENV)/.installed
 # Debian packages are installed with apt-get: as root directly, otherwise through sudo
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup loop build test demo campaign bench mutants clean
+.PHONY: setup loop build test demo campaign bench mutants docs clean
 
 setup: $(STAMP)
 
 # the virtual environment is (re)made whenever the project's dependencies change
-$(STAMP): pyproject.toml setup.py
+$(STAMP): pyproject.toml setup.py hypersonic_cosim/registry.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,derive,plot,interop]'
+	$(PY) -m pip install --quiet -e '.[test,derive,plot,interop,docs]'
 	# Ecos (ecospy) needs Debian's libtbb12, and its wheel installs its ecos and proxyfmu
 	# executables without execute bits
 	ldconfig -p | grep -q 'libtbb\.so\.12 ' || $(SUDO) sh -c 'apt-get update -qq && apt-get install -y -qq libtbb12' || \
@@ -23,7 +23,7 @@ $(STAMP): pyproject.toml setup.py
 	$(PY) -c "import ecospy, pathlib; [p.chmod(0o755) for p in (pathlib.Path(ecospy.__file__).parent / 'binaries').iterdir() if p.suffix in ('', '.so')]"
 	touch $@
 
-# the master's compiled loop, again where cosim/stepping.pyx changed since the install built it
+# the master's compiled loop, again where hypersonic_cosim/master/stepping.pyx changed since the install built it
 loop: $(STAMP)
 	$(PY) setup.py --quiet build_ext --inplace --build-temp build/setup --build-lib build/setup
 
@@ -41,11 +41,11 @@ test: build
 # the paper scenario through the FMUs, Figure 1, and the tracking figures beside the baselines
 demo: build
 	$(VENV)/bin/hypersonic-cosim run build/HypersonicLoop.ssp --out results
-	$(PY) -m closed_loop.figure results/results.arrows --out results/figure1.png
-	$(PY) -m closed_loop.report results/results.arrows
+	$(PY) -m hypersonic_cosim.closed_loop.figure results/results.arrows --out results/figure1.png
+	$(PY) -m hypersonic_cosim.closed_loop.report results/results.arrows
 	# the second plant of the class: the coupled masses under their exported controller
 	$(VENV)/bin/hypersonic-cosim run build/CoupledMasses.ssp --out results/coupled_masses
-	$(PY) -m closed_loop.coupled_masses results/coupled_masses/results.arrows
+	$(PY) -m hypersonic_cosim.closed_loop.coupled_masses results/coupled_masses/results.arrows
 	# a small dispersion campaign on the embedded Dask cluster (exit 1: some runs did not pass, still a result);
 	# afresh each time: the FMUs were just rebuilt, and a campaign folder resumes only the same system
 	rm -rf results/campaign
@@ -57,9 +57,14 @@ campaign: build
 	$(VENV)/bin/hypersonic-cosim montecarlo build/HypersonicLoop.ssp --dispersions ssp/HypersonicLoop/dispersions.toml \
 	  --runs 1000 --seed 1 --out results/campaign1000 || [ $$? -eq 1 ]
 
+# the documentation site (mkdocs.yml, docs/): broken links, anchors and pages left out of the nav fail it
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir build/site
+
 bench: build
 	$(PY) benchmarks/closed_loop_speed.py
 	$(PY) benchmarks/campaign_scaling.py
+	$(PY) benchmarks/cli_startup.py
 
 clean:
 	rm -rf build results $(VENV)

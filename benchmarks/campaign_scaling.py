@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from campaign.dispersions import load_dispersions
-from campaign.engine import run_campaign
+from hypersonic_cosim.campaign.dispersions import load_dispersions
+from hypersonic_cosim.campaign.engine import run_campaign
 
 ROOT = Path(__file__).resolve().parents[1]
 

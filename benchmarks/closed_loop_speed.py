@@ -7,7 +7,7 @@ each kept): the master (three FMUs, Gauss-Seidel and Jacobi, every output
 recorded at every step into the default results file), the same master with
 the native plant FMU in the plant's place (HypersonicLoopNative.ssp), the
 direct loop over the same cores (compiled, as the FMUs ship them:
-fmu_build.compiled), and the master of the baseline commit, checked out and built
+hypersonic_cosim.builder.compiled), and the master of the baseline commit, checked out and built
 into a temporary folder (its own cores and FMUs, this environment's
 packages), recording as it did (CSV). Each run is a fresh process; its cost
 is the wall time of the run call (set-up included) over its steps. The
@@ -21,7 +21,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from fmu_build.compiled import compiled_package
+from hypersonic_cosim.builder.compiled import compiled_package
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEM = ROOT / "build" / "HypersonicLoop.ssp"
@@ -29,7 +29,7 @@ NATIVE_SYSTEM = ROOT / "build" / "HypersonicLoopNative.ssp"
 
 MASTER = """
 import json, sys, time
-from cosim import simulate_ssp
+from hypersonic_cosim.master import simulate_ssp
 start = time.perf_counter()
 simulate_ssp(sys.argv[1], stop_time=float(sys.argv[2]), algorithm=sys.argv[3], output_file=sys.argv[4],
              in_memory=False)
@@ -38,10 +38,10 @@ print(json.dumps(time.perf_counter() - start))
 DIRECT = """
 import dataclasses, json, sys, time
 sys.path[:0] = sys.argv[2].split("|")  # the cores as the FMUs ship them: compiled beside their sources
-from closed_loop.direct import run
-import fmu_controller.controller, fmu_plant.dynamics
+from hypersonic_cosim.closed_loop.direct import run
+import hypersonic_cosim.fmu_controller.controller, fmu_plant.dynamics
 assert fmu_controller.controller.__file__.endswith(".so") and fmu_plant.dynamics.__file__.endswith(".so")
-from closed_loop.scenario import Scenario
+from hypersonic_cosim.closed_loop.scenario import Scenario
 scenario = dataclasses.replace(Scenario(), duration=float(sys.argv[1]))
 start = time.perf_counter()
 run(scenario)
@@ -49,7 +49,7 @@ print(json.dumps(time.perf_counter() - start))
 """
 BASELINE = """
 import json, sys, time
-from cosim.master import run
+from hypersonic_cosim.master.master import run
 start = time.perf_counter()
 run(sys.argv[1], sys.argv[4], stop_time=float(sys.argv[2]), algorithm=sys.argv[3])
 print(json.dumps(time.perf_counter() - start))

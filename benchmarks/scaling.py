@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SYSTEM = ROOT / "build" / "HypersonicLoop.ssp"
 RUN = """
 import json, resource, sys, time
-from cosim import simulate_ssp
+from hypersonic_cosim.master import simulate_ssp
 stop, nodes = float(sys.argv[2]), json.loads(sys.argv[4])
 parameters = {f"controller.f_nodes[{k + 1}]": n for k, n in enumerate(nodes)}
 start = time.perf_counter()

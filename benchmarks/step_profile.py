@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/step_profile.py [--stop-time 30] [--algorithm gauss-seidel]
 
-The master's loop is C (cosim.stepping) and cannot be timed call by call, so
+The master's loop is C (hypersonic_cosim.master.stepping) and cannot be timed call by call, so
 the timers sit on the other side: pythonfmu loads the FMUs' modules into this
 process, where each adapter's ``do_step``, ``get_real`` and ``set_real`` (what
 pythonfmu's C++ layer calls) and the model cores' methods inside them are
@@ -19,8 +19,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from cosim import CoSimulation
-from cosim.results import open_writer
+from hypersonic_cosim.master import CoSimulation
+from hypersonic_cosim.master.results import open_writer
 
 SYSTEM = Path(__file__).resolve().parents[1] / "build" / "HypersonicLoop.ssp"
 ADAPTERS = (("fmu_controller.adapter", "ControllerSlave", "controller"),

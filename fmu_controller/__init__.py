@@ -6,3 +6,8 @@ it as an FMI 2.0 co-simulation FMU for the two-output winged-cone loop.
 Equation numbers in docstrings are the paper's; ``docs/derivation.md`` derives
 the adaptive laws and lists what is reconstructed.
 """
+from importlib.util import find_spec
+
+if find_spec(f"{__name__}.fmi") is None:  # a checkout or the product, not a built FMU: no copy of the runtime
+    from hypersonic_cosim.fmu_runtime import lend
+    lend(__name__)

@@ -5,7 +5,7 @@
 :func:`~fmu_controller.variables.controller_table` of the description, FMI's
 calling sequence and transfers come from :class:`fmu_controller.fmi.slave.TableSlave`,
 the algorithm from :class:`fmu_controller.controller.AdaptiveSlidingController`.
-The FMU's pythonfmu script (written by the exporter, ``fmu_build.export``)
+The FMU's pythonfmu script (written by the exporter, ``hypersonic_cosim.builder.export``)
 is two lines: load the description shipped beside it, make the class.
 
 Timing: the outputs are computed from the inputs whenever those change (the
@@ -20,11 +20,11 @@ from operator import itemgetter
 
 from pythonfmu import DefaultExperiment
 
-from fmu_controller.controller import AdaptiveSlidingController
-from fmu_controller.errors import ControllerError
-from fmu_controller.fmi.slave import TableSlave
-from fmu_controller.fmi.table import build_record, core_arguments, rows
-from fmu_controller.variables import controller_table
+from .controller import AdaptiveSlidingController
+from .errors import ControllerError
+from .fmi.slave import TableSlave
+from .fmi.table import build_record, core_arguments, rows
+from .variables import controller_table
 
 
 def _picker(positions):

@@ -20,7 +20,7 @@ order of the step. Plain floats: the orders used are 2 and 3.
 import math
 from math import factorial
 
-#: lambda_0 ... lambda_n of the non-recursive form, per order n (Levant 2005; shared/differentiator.md)
+#: lambda_0 ... lambda_n of the non-recursive form, per order n (Levant 2005; docs/differentiator.md)
 GAINS = {
     1: (1.1, 1.5),
     2: (1.1, 2.12, 2.0),

@@ -5,3 +5,8 @@ relative degree 2, B = M^-1 symmetric positive definite (Assumption 1 with
 b = lambda_min(M^-1)). The core (:mod:`fmu_masses.model`) is plain Python;
 ``adapter.py`` is its FMU.
 """
+from importlib.util import find_spec
+
+if find_spec(f"{__name__}.fmi") is None:  # a checkout or the product, not a built FMU: no copy of the runtime
+    from hypersonic_cosim.fmu_runtime import lend
+    lend(__name__)

@@ -5,10 +5,10 @@ logged; invalid parameters raise at initialization with the reason logged.
 """
 from pythonfmu import DefaultExperiment
 
-from fmu_masses.fmi.slave import TableSlave
-from fmu_masses.fmi.table import build_record, core_arguments
-from fmu_masses.model import InvalidMassesParameter, MassesParameters, MassesSimulation, StepRefused
-from fmu_masses.variables import VARIABLES
+from .fmi.slave import TableSlave
+from .fmi.table import build_record, core_arguments
+from .model import InvalidMassesParameter, MassesParameters, MassesSimulation, StepRefused
+from .variables import VARIABLES
 
 
 class CoupledMasses(TableSlave):

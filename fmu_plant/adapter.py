@@ -3,7 +3,7 @@
 A thin layer: variables come from :mod:`fmu_plant.variables`, FMI's calling
 sequence and transfers from :class:`fmu_plant.fmi.slave.TableSlave`, physics
 from :class:`fmu_plant.configuration.PlantConfiguration`. The FMU's pythonfmu
-script (written by the build step, :mod:`fmu_build.package`) imports the class
+script (written by the build step, :mod:`hypersonic_cosim.builder.package`) imports the class
 from here.
 
 A step refused by the core (a non-finite input, a state leaving the model's
@@ -15,9 +15,9 @@ import math
 
 from pythonfmu import DefaultExperiment
 
-from fmu_plant.errors import PlantError
-from fmu_plant.fmi.slave import TableSlave
-from fmu_plant.variables import VARIABLES, configuration_from
+from .errors import PlantError
+from .fmi.slave import TableSlave
+from .variables import VARIABLES, configuration_from
 
 _TRIM_VALUES = {"V_trim": lambda p: p.state[0], "alpha_trim": lambda p: p.state[3],
                 "beta_trim": lambda p: p.inputs[0], "delta_e_trim": lambda p: p.inputs[1]}

@@ -1,7 +1,7 @@
 """Output derivatives, input-output form and linearisation of the plant.
 
 Thin, typed wrappers over :mod:`fmu_plant._derivatives_generated` (derived by
-sympy from :func:`fmu_plant.dynamics.rates`, see :mod:`fmu_build.derive`).
+sympy from :func:`fmu_plant.dynamics.rates`, see :mod:`hypersonic_cosim.builder.derive`).
 """
 import numpy as np
 

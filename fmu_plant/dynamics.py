@@ -3,7 +3,7 @@
 State ``x = (V, gamma, h, alpha, q, beta, beta_dot)`` in
 (ft/s, rad, ft, rad, rad/s, -, 1/s); input ``u = (beta_c, delta_e)`` in (-, rad).
 Written once over an ``ops`` namespace (:mod:`fmu_plant.scalar_ops` for floats,
-sympy in :mod:`fmu_build.derive`), see there for why.
+sympy in :mod:`hypersonic_cosim.builder.derive`), see there for why.
 """
 from . import scalar_ops
 from .aerodynamics import COEFFICIENT_SETS

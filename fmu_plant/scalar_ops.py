@@ -2,7 +2,7 @@
 
 The equations in :mod:`fmu_plant.dynamics` are written once, over an ``ops``
 namespace, so that the same source is evaluated with floats (this module, the
-simulation's fast path) and with sympy symbols (:mod:`fmu_build.derive`, which
+simulation's fast path) and with sympy symbols (:mod:`hypersonic_cosim.builder.derive`, which
 derives the output derivatives from it). There is no second copy of the
 physics to drift out of step.
 """

@@ -8,14 +8,14 @@ Ecos sums its steps) the time after a step is t0 + (n + 1) h, the same number
 our master and the direct loop compute; otherwise it is
 currentCommunicationPoint + communicationStepSize.
 The FMU's pythonfmu script (written by the build step,
-:mod:`fmu_build.package`) imports the class from here.
+:mod:`hypersonic_cosim.builder.package`) imports the class from here.
 """
 from pythonfmu import DefaultExperiment
 
-from fmu_reference.commands import ReferenceParameters
-from fmu_reference.fmi.slave import TableSlave
-from fmu_reference.fmi.table import build_record, core_arguments
-from fmu_reference.variables import VARIABLES
+from .commands import ReferenceParameters
+from .fmi.slave import TableSlave
+from .fmi.table import build_record, core_arguments
+from .variables import VARIABLES
 
 
 def _close(a, b, scale=None):

@@ -1,7 +1,7 @@
 """Metrics hooks the campaign tests give their workers (importable in a worker process: tests/ is on its path)."""
 import os
 
-from closed_loop.metrics import of_campaign_run
+from hypersonic_cosim.closed_loop.metrics import of_campaign_run
 
 
 def die_when_dV0_is_one(column, drawn):

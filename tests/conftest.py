@@ -5,8 +5,8 @@ from multiprocessing import get_context
 
 import pytest
 
-import build_fmus
-from cosim import simulate_ssp
+from hypersonic_cosim.builder.systems import build
+from hypersonic_cosim.master import simulate_ssp
 from loop_cases import CASES, run_case
 from ssp_support import SYSTEM
 
@@ -14,7 +14,7 @@ from ssp_support import SYSTEM
 @pytest.fixture(scope="session")
 def built_fmus(tmp_path_factory):
     """{file name: path} of freshly built FMUs (so the build step itself is under test)."""
-    return build_fmus.build(tmp_path_factory.mktemp("build"))
+    return build(tmp_path_factory.mktemp("build"), log=None)
 
 
 @pytest.fixture(scope="session")

@@ -15,9 +15,9 @@ from fmpy.fmi2 import (
 )
 from fmpy.logging import addLoggerProxy
 
-from fmu_controller.description import winged_cone
-from fmu_controller.fmi.table import rows
-from fmu_controller.variables import controller_table
+from hypersonic_cosim.fmu_controller.description import winged_cone
+from hypersonic_cosim.fmu_controller.fmi.table import rows
+from hypersonic_cosim.fmu_controller.variables import controller_table
 
 #: the winged-cone controller FMU's variable table
 CONTROLLER_TABLE = controller_table(winged_cone()).table
@@ -101,7 +101,7 @@ def controller_fmu_inputs(measured, commanded, x, elevator):
 
 def loop_inputs(plant, t, velocity, altitude):
     """{input name: value} the controller FMU reads from ``plant`` and the commands at ``t``."""
-    from closed_loop.direct import controller_inputs
+    from hypersonic_cosim.closed_loop.direct import controller_inputs
     values = controller_fmu_inputs(*controller_inputs(plant, t, velocity, altitude), plant.elevator)
     return dict(zip([v.name for v in CONTROLLER_INPUTS], values))
 

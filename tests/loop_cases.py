@@ -1,10 +1,10 @@
 """The direct-loop runs the scenario tests share, each a function of its name alone (run in worker processes)."""
 from dataclasses import replace
 
-from closed_loop.direct import run
-from closed_loop.report import OUTPUT_FEEDBACK, with_controller, with_integral, with_noise
-from closed_loop.scenario import Scenario, at_flight_condition
-from fmu_plant.vehicle import VehicleParameters
+from hypersonic_cosim.closed_loop.direct import run
+from hypersonic_cosim.closed_loop.report import OUTPUT_FEEDBACK, with_controller, with_integral, with_noise
+from hypersonic_cosim.closed_loop.scenario import Scenario, at_flight_condition
+from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
 #: a vehicle off the nominal model in every factor the plant has, the controller unchanged
 PERTURBED_VEHICLE = VehicleParameters(mass=1.05 * 9375.0, density_factor=1.1, lift_factor=0.9, drag_factor=1.1,
@@ -22,7 +22,7 @@ PAIRS = (("plant.V", "V"), ("plant.gamma", "gamma"), ("plant.h", "h"), ("plant.a
          ("controller.beta_c", "beta_c"), ("controller.delta_e", "delta_e"), ("controller.mu_a", "mu_a"),
          ("controller.f_a_V", "f_a_V"), ("controller.f_a_h", "f_a_h"), ("controller.S_norm", "S_norm"))
 
-#: name: (scenario, mode of closed_loop.direct.run)
+#: name: (scenario, mode of hypersonic_cosim.closed_loop.direct.run)
 CASES = {
     "adaptive": (Scenario, "adaptive"),
     "known": (Scenario, "known"),

@@ -13,10 +13,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from fmu_controller.description import DESCRIPTIONS, load_description
-from fmu_controller.network import GaussianBasis
-from fmu_masses.model import MassesParameters, input_output_form
-from fmu_masses.model import rates as masses_rates
+from hypersonic_cosim.fmu_controller.description import DESCRIPTIONS, load_description
+from hypersonic_cosim.fmu_controller.network import GaussianBasis
+from hypersonic_cosim.fmu_masses.model import MassesParameters, input_output_form
+from hypersonic_cosim.fmu_masses.model import rates as masses_rates
 
 
 def sinusoid_reference(amplitudes, frequencies, order):
@@ -58,7 +58,7 @@ class SpanPlant:
 
 
 class CoupledMasses:
-    """The coupled masses of :mod:`fmu_masses.model` (the plant FMU's core), on numpy arrays."""
+    """The coupled masses of :mod:`hypersonic_cosim.fmu_masses.model` (the plant FMU's core), on numpy arrays."""
 
     def __init__(self, params=None):
         self.params = (params or MassesParameters()).check()

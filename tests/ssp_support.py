@@ -4,7 +4,7 @@ from pathlib import Path
 
 from lxml import etree
 
-from cosim.ssd import NS
+from hypersonic_cosim.master.ssd import NS
 
 SYSTEM = Path(__file__).resolve().parents[1] / "ssp" / "HypersonicLoop"
 

@@ -14,12 +14,12 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from campaign.dispersions import draw, load_dispersions, parse_dispersions, run_generator
-from campaign.engine import run_campaign
-from campaign.summary import clopper_pearson_lower, verdict
-from campaign.worker import RECORDED, TRACED, Job, run
-from closed_loop.metrics import of_campaign_run
-from cosim import read_results, simulate_ssp
+from hypersonic_cosim.campaign.dispersions import draw, load_dispersions, parse_dispersions, run_generator
+from hypersonic_cosim.campaign.engine import run_campaign
+from hypersonic_cosim.campaign.summary import clopper_pearson_lower, verdict
+from hypersonic_cosim.campaign.worker import RECORDED, TRACED, Job, run
+from hypersonic_cosim.closed_loop.metrics import of_campaign_run
+from hypersonic_cosim.master import read_results, simulate_ssp
 
 COMMAND = str(Path(sys.executable).with_name("hypersonic-cosim"))
 DEFAULT = Path(__file__).resolve().parents[1] / "ssp" / "HypersonicLoop" / "dispersions.toml"
@@ -63,7 +63,7 @@ def test_the_default_dispersions_name_every_uncertainty_with_its_source(system):
                                              "density_factor", "lift_factor", "drag_factor", "moment_factor",
                                              "thrust_factor", "coefficient_set", "dV0", "dh0", "dalpha0")}
     assert all(d.source for d in dispersions)
-    from campaign.engine import check_dispersions
+    from hypersonic_cosim.campaign.engine import check_dispersions
     check_dispersions(system, dispersions)  # every reachable value is one the FMUs take
 
 
@@ -103,7 +103,7 @@ def test_a_bad_dispersions_file_is_refused_before_any_run(system, tmp_path, text
 
 
 # -- one run -------------------------------------------------------------------
-def _job(system, index, dispersions, stop_time=2.0, metrics="closed_loop.metrics:of_campaign_run"):
+def _job(system, index, dispersions, stop_time=2.0, metrics="hypersonic_cosim.closed_loop.metrics:of_campaign_run"):
     return Job(str(system), index, 5, dispersions, stop_time, None, "gauss-seidel", 10, metrics)
 
 

@@ -10,12 +10,12 @@ import math
 import numpy as np
 import pytest
 
-from closed_loop.envelope import ALTITUDES, MACHS
-from fmu_controller.description import winged_cone
-from fmu_plant.derivatives import input_output_form
-from fmu_plant.errors import PlantError
-from fmu_plant.trim import trim
-from fmu_plant.vehicle import VehicleParameters
+from hypersonic_cosim.closed_loop.envelope import ALTITUDES, MACHS
+from hypersonic_cosim.fmu_controller.description import winged_cone
+from hypersonic_cosim.fmu_plant.derivatives import input_output_form
+from hypersonic_cosim.fmu_plant.errors import PlantError
+from hypersonic_cosim.fmu_plant.trim import trim
+from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
 #: the workspace about each trim: V [ft/s], h [ft], alpha [deg], q [rad/s], beta [-]
 WORKSPACE = dict(dV=(-100.0, 0.0, 100.0), dh=(-300.0, 0.0, 300.0), dalpha=(-2.0, 0.0, 2.0, 4.0),

@@ -11,8 +11,6 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from closed_loop.direct import controller_inputs, start
-from closed_loop.scenario import Scenario
 from fmi_support import (
     CONTROLLER_INPUTS,
     CONTROLLER_OUTPUTS,
@@ -23,7 +21,9 @@ from fmi_support import (
     initialize_isolated,
     loop_inputs,
 )
-from fmu_controller.controller import AdaptiveSlidingController
+from hypersonic_cosim.closed_loop.direct import controller_inputs, start
+from hypersonic_cosim.closed_loop.scenario import Scenario
+from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
 
 INPUT_NAMES = [v.name for v in CONTROLLER_INPUTS]
 OUTPUT_NAMES = [v.name for v in CONTROLLER_OUTPUTS]

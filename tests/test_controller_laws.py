@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fmu_controller.adaptation import weight_rates
-from fmu_controller.control_law import compensated_gain, control, control_effort, known_model_control
-from fmu_controller.controller import AdaptiveSlidingController
-from fmu_controller.description import winged_cone
-from fmu_controller.errors import InvalidInputError, InvalidParameterError
-from fmu_controller.network import GaussianBasis
-from fmu_controller.surfaces import known_term, sliding_surface, tracking_errors
-from fmu_controller.switching import HysteresisSign, rho_switch, sliding_unit_vector
+from hypersonic_cosim.fmu_controller.adaptation import weight_rates
+from hypersonic_cosim.fmu_controller.control_law import compensated_gain, control, control_effort, known_model_control
+from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
+from hypersonic_cosim.fmu_controller.description import winged_cone
+from hypersonic_cosim.fmu_controller.errors import InvalidInputError, InvalidParameterError
+from hypersonic_cosim.fmu_controller.network import GaussianBasis
+from hypersonic_cosim.fmu_controller.surfaces import known_term, sliding_surface, tracking_errors
+from hypersonic_cosim.fmu_controller.switching import HysteresisSign, rho_switch, sliding_unit_vector
 from mimo_plants import CoupledMasses, coupled_masses_params, sinusoid_reference
 
 RNG = np.random.default_rng(11)

@@ -6,7 +6,7 @@ design's, not the winged cone's tuning.
 import numpy as np
 import pytest
 
-from fmu_controller.controller import AdaptiveSlidingController
+from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
 from mimo_plants import CoupledMasses, coupled_masses_params, rk4
 
 LIMITS = dict(command_min=(-1.0, -2.0), command_max=(1.0, 2.0), command_rate=(0.0, 10.0), first_step=1e-3)

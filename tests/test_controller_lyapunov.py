@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fmu_controller.controller import AdaptiveSlidingController
-from fmu_controller.parameters import ControllerParameters
+from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
+from hypersonic_cosim.fmu_controller.parameters import ControllerParameters
 from mimo_plants import SpanPlant, sinusoid_reference
 
 PARAMS = ControllerParameters(

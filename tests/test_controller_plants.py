@@ -5,7 +5,7 @@ The loop is the sampled one an FMU master runs (1 ms, command held over the step
 import numpy as np
 import pytest
 
-from fmu_controller.controller import AdaptiveSlidingController
+from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
 from mimo_plants import CoupledMasses, coupled_masses_params, run_sampled_loop, sinusoid_reference
 
 REFERENCE = sinusoid_reference((0.5, 0.4), (1.0, 0.6), order=2)

@@ -2,13 +2,13 @@
 
 Two criteria: fmpy's ``validate_result`` (the cross-check's band: no sample outside) and, stricter, every
 value within 1e-12 of its signal's largest magnitude. A changed constant of any model fails the second.
-Regenerate with ``python -m fmu_build.cross_check`` only for a deliberate change of a model.
+Regenerate with ``python -m hypersonic_cosim.closed_loop.cross_check`` only for a deliberate change of a model.
 """
 import numpy as np
 import pytest
 from fmpy.util import read_csv, read_ref_opt_file, validate_result
 
-from fmu_build.cross_check import CASES, REFERENCES, simulate
+from hypersonic_cosim.closed_loop.cross_check import CASES, REFERENCES, simulate
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.model for c in CASES])

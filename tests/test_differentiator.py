@@ -1,4 +1,4 @@
-"""Levant's differentiator in the Taylor-term discrete form, against analytic signals (shared/differentiator.md).
+"""Levant's differentiator in the Taylor-term discrete form, against analytic signals (docs/differentiator.md).
 
 Each check names its reference: exactness on polynomials of degree n, the measured
 accuracy on a sine (order 3, L = 2, 1 ms) and its order in the step, explicit Euler
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from fmu_controller.differentiator import GAINS, Differentiator, signed_power, taylor_step
+from hypersonic_cosim.fmu_controller.differentiator import GAINS, Differentiator, signed_power, taylor_step
 
 OMEGA = 0.1 * math.pi  # rad/s: the paper's altitude sine
 
@@ -66,7 +66,7 @@ def test_a_polynomial_of_degree_n_stays_within_the_sampling_bound(order):
 
 
 def test_sine_accuracy_is_the_measured_one():
-    """Order 3, L = 2, tau = 1 ms, 20 to 60 s (shared/differentiator.md: about 3e-8, 2e-5, 9e-3 in h', h'', h''')."""
+    """Order 3, L = 2, tau = 1 ms, 20 to 60 s (docs/differentiator.md: about 3e-8, 2e-5, 9e-3 in h', h'', h''')."""
     errors = _max_errors(3, 2.0, 1e-3, _sine)
     print(f"|z_i - h^(i)|: {errors}")
     assert errors[1] == pytest.approx(2.65e-8, rel=0.05)

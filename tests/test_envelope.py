@@ -8,9 +8,16 @@ from multiprocessing import get_context
 
 import pytest
 
-from closed_loop.envelope import ALTITUDES, MACHS, STEPS, flight_condition, host_step, integral_option_overrides
-from closed_loop.metrics import CHATTER_LIMIT, is_clean
 from fmi_support import Slave
+from hypersonic_cosim.closed_loop.envelope import (
+    ALTITUDES,
+    MACHS,
+    STEPS,
+    flight_condition,
+    host_step,
+    integral_option_overrides,
+)
+from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, is_clean
 
 PIN = 0.05
 #: (Mach, altitude [ft]): (max |V - V_d| t >= 20 s [ft/s], max |h - h_d| t >= 25 s [ft]), or why it is not flown

@@ -14,8 +14,8 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from cosim import simulate_ssp
 from fmi_support import Slave
+from hypersonic_cosim.master import simulate_ssp
 
 COMMAND = str(Path(sys.executable).with_name("hypersonic-cosim"))
 

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from cosim import simulate_ssp
-from cosim.errors import CoSimulationError
-from cosim.results import read_results
-from cosim.ssd import NS
+from hypersonic_cosim.master import simulate_ssp
+from hypersonic_cosim.master.errors import CoSimulationError
+from hypersonic_cosim.master.results import read_results
+from hypersonic_cosim.master.ssd import NS
 from ssp_support import edit_ssd, rebuilt_fmu
 
 COMPONENTS = ("reference", "controller", "plant")
@@ -128,7 +128,7 @@ def test_200_instance_cycles_of_each_fmu_grow_memory_by_under_10_mb(built_fmus):
 
 @pytest.mark.parametrize("name", ["plant", "../x", "plänt"])
 def test_a_failed_run_says_why_in_one_line_naming_the_fmu_and_keeps_its_rows(system_folder, tmp_path, capsys, name):
-    from cosim.cli import main
+    from hypersonic_cosim.cli import main
     renamed(system_folder, "plant", name)
     dive = [f"--set={name}.{key.split('.', 1)[1]}={value!r}" for key, value in _DIVE.items()]
     code = main(["run", str(system_folder), "--stop-time", "0.1", *dive, "--out", str(tmp_path / "out")])
@@ -165,7 +165,7 @@ def test_ctrl_c_while_starting_up_or_twice_is_one_line_and_leaves_nothing(system
     ("plant.dalpha0=0.17", "initial state: alpha = "),
 ])
 def test_a_value_an_fmu_refuses_at_initialization_is_a_refusal(system_folder, tmp_path, capsys, override, reason):
-    from cosim.cli import main
+    from hypersonic_cosim.cli import main
     code = main(["run", str(system_folder), "--stop-time", "0.01", "--set", override, "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1, err
@@ -174,8 +174,8 @@ def test_a_value_an_fmu_refuses_at_initialization_is_a_refusal(system_folder, tm
 
 
 def test_the_stepping_form_refuses_to_set_a_driven_input_or_an_output(system_folder):
-    from cosim import CoSimulation
-    from cosim.errors import SystemDescriptionError
+    from hypersonic_cosim.master import CoSimulation
+    from hypersonic_cosim.master.errors import SystemDescriptionError
     with CoSimulation(system_folder, stop_time=0.01) as sim:
         with pytest.raises(SystemDescriptionError, match=r"plant.beta_c is driven by .*Connection controller.beta_c "
                                                          r"-> plant.beta_c; only unconnected inputs can be set"):

@@ -2,10 +2,10 @@
 import dataclasses
 import zipfile
 
-from closed_loop.direct import controller_inputs, start
-from closed_loop.scenario import Scenario
 from fmi_support import CONTROLLER_INPUTS, Slave, loop_inputs
-from fmu_controller.controller import AdaptiveSlidingController
+from hypersonic_cosim.closed_loop.direct import controller_inputs, start
+from hypersonic_cosim.closed_loop.scenario import Scenario
+from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
 
 STEP = 1e-3
 NAMES = [v.name for v in CONTROLLER_INPUTS]
@@ -76,10 +76,10 @@ def test_the_build_refuses_a_core_parameter_without_an_fmu_parameter(tmp_path):
     """One table per FMU: a field of the core's parameter record that no row sets fails the build."""
     import pytest
 
-    from fmu_build.package import FmuBuildError, check_exposed
-    from fmu_plant.configuration import PlantConfiguration
-    from fmu_plant.variables import VARIABLES
-    from fmu_runtime.table import unexposed
+    from hypersonic_cosim.builder.package import FmuBuildError, check_exposed
+    from hypersonic_cosim.fmu_plant.configuration import PlantConfiguration
+    from hypersonic_cosim.fmu_plant.variables import VARIABLES
+    from hypersonic_cosim.fmu_runtime.table import unexposed
     table = tuple(v for v in VARIABLES if v.name != "engine_damping")
     with pytest.raises(FmuBuildError, match=r"the core's parameter\(s\) vehicle.engine_damping have no FMU parameter"):
         check_exposed("HypersonicPlant.fmu", unexposed(table, PlantConfiguration()))

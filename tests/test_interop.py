@@ -1,6 +1,6 @@
 """The FMUs and the .ssp in other FMI tools, against our master, on the paper scenario shortened to 2 s.
 
-Every foreign host runs in a subprocess (interop/hosts.py), so that a crash is a failed test with its
+Every foreign host runs in a subprocess (hypersonic_cosim/interop/hosts.py), so that a crash is a failed test with its
 reason, not a dead test run. libcosim, Ecos and fmu-manipulation-toolbox's container are Jacobi
 masters (each FMU steps on the values of the previous communication point): against our master in
 Jacobi mode the difference vanishes; against our default Gauss-Seidel order it is the one-step delay
@@ -13,10 +13,10 @@ import subprocess
 import numpy as np
 import pytest
 
-from cosim import simulate_ssp
-from cosim.host_environment import host_environment
-from fmu_plant.configuration import PlantConfiguration
-from interop import hosts
+from hypersonic_cosim.fmu_plant.configuration import PlantConfiguration
+from hypersonic_cosim.interop import hosts
+from hypersonic_cosim.master import simulate_ssp
+from hypersonic_cosim.master.host_environment import host_environment
 
 STOP = 2.0
 NATIVE = "HypersonicPlantNative.fmu"

@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from closed_loop.envelope import integral_option_overrides
-from closed_loop.metrics import tracking
-from cosim import CoSimulation, CoSimulationError, SystemDescriptionError, read_results, simulate_ssp
-from cosim.ssd import read_system
+from hypersonic_cosim.closed_loop.envelope import integral_option_overrides
+from hypersonic_cosim.closed_loop.metrics import tracking
+from hypersonic_cosim.master import CoSimulation, CoSimulationError, SystemDescriptionError, read_results, simulate_ssp
+from hypersonic_cosim.master.ssd import read_system
 from loop_cases import PAIRS
 
 COMMAND = str(Path(sys.executable).with_name("hypersonic-cosim"))
@@ -55,7 +55,7 @@ def test_gauss_seidel_order_puts_the_controller_between_sources_and_plant(system
 
     from fmpy import read_model_description
 
-    from cosim.schedule import plan
+    from hypersonic_cosim.master.schedule import plan
     description = read_system(system)
     with tempfile.TemporaryDirectory() as workdir, zipfile.ZipFile(system) as archive:
         models = {}
@@ -177,7 +177,8 @@ def test_command_line_run_and_convert(system, tmp_path):
 def test_figure_from_a_results_file(system, tmp_path):
     pytest.importorskip("matplotlib", reason="the plot extra (matplotlib) is not installed")
     simulate_ssp(system, stop_time=0.5, output_file=tmp_path / "results.arrows")
-    plotted = subprocess.run([sys.executable, "-m", "closed_loop.figure", str(tmp_path / "results.arrows")],
+    plotted = subprocess.run([sys.executable, "-m", "hypersonic_cosim.closed_loop.figure",
+                              str(tmp_path / "results.arrows")],
                              capture_output=True, text=True, timeout=300)
     assert plotted.returncode == 0, plotted.stderr
     assert (tmp_path / "figure1.png").stat().st_size > 10_000

@@ -1,4 +1,4 @@
-"""The master's compiled loop (cosim.stepping): its calls, times, records and failures against a written-out
+"""The master's compiled loop (master.stepping): its calls, times, records and failures against a written-out
 sequence, on fake FMI functions (ctypes callbacks); and that a run of the real system stays in it."""
 import math
 import sys
@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import cosim
-import cosim.stepping
-from cosim import CoSimulation
-from cosim.results import BLOCK_ROWS, MemoryRecorder
-from cosim.stepping import CALL, STEP, StepLoop
+import hypersonic_cosim.master
+import hypersonic_cosim.master.stepping
+from hypersonic_cosim.master import CoSimulation
+from hypersonic_cosim.master.results import BLOCK_ROWS, MemoryRecorder
+from hypersonic_cosim.master.stepping import CALL, STEP, StepLoop
 
 TRANSFER = CFUNCTYPE(c_int, c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double))
 DO_STEP = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
@@ -121,7 +121,7 @@ def test_too_few_rows_for_the_chunk_are_refused_before_any_call():
 
 def _master_calls(sim, steps):
     """Calls of Python functions of the master (cosim) while ``sim`` advances ``steps`` steps, recording."""
-    folder = str(Path(cosim.__file__).parent)
+    folder = str(Path(hypersonic_cosim.master.__file__).parent)
     counted = []
 
     def hook(frame, event, arg):
@@ -139,7 +139,7 @@ def _master_calls(sim, steps):
 def test_the_master_steps_in_its_compiled_loop_with_python_only_per_block(built_fmus):
     """A Python loop would call at least one function of ours per FMI call (8 a step); the compiled one
     returns to Python once a block, to hand the rows to the recorders."""
-    assert cosim.stepping.__file__.endswith(".so")
+    assert hypersonic_cosim.master.stepping.__file__.endswith(".so")
     system = next(iter(built_fmus.values())).with_name("HypersonicLoop.ssp")
     with CoSimulation(system, stop_time=5.0) as sim:
         one_block = _master_calls(sim, BLOCK_ROWS)

@@ -9,14 +9,20 @@ import math
 import numpy as np
 import pytest
 
-from closed_loop.direct import controller_inputs, start
-from closed_loop.metrics import CHATTER_LIMIT, of_direct
-from closed_loop.report import OUTPUT_FEEDBACK, SENSOR_NOISE, controller_overrides, noise_overrides, with_controller
-from cosim import simulate_ssp
 from fmi_support import CONTROLLER_INPUTS, Slave, controller_fmu_inputs
-from fmu_controller.controller import AdaptiveSlidingController
-from fmu_plant.configuration import PlantConfiguration
-from fmu_plant.sensors import SensorNoise, Sensors
+from hypersonic_cosim.closed_loop.direct import controller_inputs, start
+from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, of_direct
+from hypersonic_cosim.closed_loop.report import (
+    OUTPUT_FEEDBACK,
+    SENSOR_NOISE,
+    controller_overrides,
+    noise_overrides,
+    with_controller,
+)
+from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
+from hypersonic_cosim.fmu_plant.configuration import PlantConfiguration
+from hypersonic_cosim.fmu_plant.sensors import SensorNoise, Sensors
+from hypersonic_cosim.master import simulate_ssp
 
 PIN = 0.05
 #: name: (velocity error [ft/s], altitude error [ft], chatter [deg], time limited [s])
@@ -130,7 +136,7 @@ def test_the_plants_measured_outputs_carry_the_noise():
     (dict(seed=-1), "noise seed = -1 must be an integer in [0, 2^31)"),
 ])
 def test_invalid_sensors_are_refused(changes, reason):
-    from fmu_plant.errors import InvalidParameterError
+    from hypersonic_cosim.fmu_plant.errors import InvalidParameterError
     with pytest.raises(InvalidParameterError) as error:
         PlantConfiguration(sensors=Sensors(**changes)).start()
     assert str(error.value) == reason

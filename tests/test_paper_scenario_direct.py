@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from closed_loop.metrics import CHATTER_LIMIT, of_direct
+from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, of_direct
 
 #: measured on the paper scenario, actuator limits on (20 deg, 100 deg/s, beta_c in [0, 1])
 #: name: (max |V - V_d| t >= 20 s [ft/s], max |h - h_d| t >= 25 s [ft], max |delta_e| [deg],

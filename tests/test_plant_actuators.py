@@ -4,10 +4,10 @@ from dataclasses import replace
 
 import pytest
 
-from fmu_plant.actuators import Actuators
-from fmu_plant.configuration import PlantConfiguration
-from fmu_plant.errors import InvalidParameterError
-from fmu_plant.simulation import PlantSimulation
+from hypersonic_cosim.fmu_plant.actuators import Actuators
+from hypersonic_cosim.fmu_plant.configuration import PlantConfiguration
+from hypersonic_cosim.fmu_plant.errors import InvalidParameterError
+from hypersonic_cosim.fmu_plant.simulation import PlantSimulation
 
 STEP = 1e-3  # s, = the default largest substep: one applied deflection per step
 

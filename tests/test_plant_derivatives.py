@@ -1,7 +1,7 @@
 """The derived output derivatives, input-output form and Jacobians against independent references.
 
 References: central finite differences along a high-accuracy scipy solve
-(DOP853, rtol 1e-13), the closed forms of B in plant.md, finite differences of
+(DOP853, rtol 1e-13), the closed forms of B in docs/plant-model.md, finite differences of
 the equations of motion, and sympy's own regeneration of the committed module.
 """
 import itertools
@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fmu_plant.aerodynamics import COEFFICIENT_SETS
-from fmu_plant.derivatives import input_output_form, jacobians, output_derivatives
-from fmu_plant.dynamics import forces, rates
-from fmu_plant.trim import trim
-from fmu_plant.vehicle import VehicleParameters
+from hypersonic_cosim.fmu_plant.aerodynamics import COEFFICIENT_SETS
+from hypersonic_cosim.fmu_plant.derivatives import input_output_form, jacobians, output_derivatives
+from hypersonic_cosim.fmu_plant.dynamics import forces, rates
+from hypersonic_cosim.fmu_plant.trim import trim
+from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
 STATE_SCALE = np.array([1e4, 1.0, 1e5, 1.0, 1.0, 1.0, 1.0])  # ft/s, rad, ft, rad, rad/s, -, 1/s
 
@@ -157,6 +157,7 @@ def test_jacobians_match_finite_differences(vehicle):
 def test_generated_module_is_up_to_date():
     """The committed module and its Cython declarations are what sympy derives from the equations of motion today."""
     pytest.importorskip("sympy", reason="the derive extra (sympy) is not installed")
-    from fmu_build import derive
-    assert derive.GENERATED.read_text() == derive.generate(), "run: python -m fmu_build.derive"
-    assert derive.DECLARATIONS.read_text() == derive.generate_declarations(), "run: python -m fmu_build.derive"
+    from hypersonic_cosim.builder import derive
+    assert derive.GENERATED.read_text() == derive.generate(), "run: python -m hypersonic_cosim.builder.derive"
+    assert derive.DECLARATIONS.read_text() == derive.generate_declarations(), \
+        "run: python -m hypersonic_cosim.builder.derive"

@@ -12,11 +12,11 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from fmi_support import Slave, initialize_isolated
-from fmu_plant.configuration import PlantConfiguration
-from fmu_plant.simulation import PlantSimulation
-from fmu_plant.trim import trim
-from fmu_plant.variables import OUTPUTS, VARIABLES
-from fmu_plant.vehicle import VehicleParameters
+from hypersonic_cosim.fmu_plant.configuration import PlantConfiguration
+from hypersonic_cosim.fmu_plant.simulation import PlantSimulation
+from hypersonic_cosim.fmu_plant.trim import trim
+from hypersonic_cosim.fmu_plant.variables import OUTPUTS, VARIABLES
+from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
 OUTPUT_NAMES = [v.name for v in OUTPUTS]
 HERE = Path(__file__).resolve().parent

@@ -11,15 +11,15 @@ from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
-from closed_loop.metrics import meets_spec, of_cosimulation
-from cosim import simulate_ssp
 from fmi_support import Slave
-from fmu_build import native_interface
-from fmu_build.native_interface import DERIVATIVES, NOMINALS
-from fmu_plant.dynamics import STATE_NAMES, rates
-from fmu_plant.trim import trim
-from fmu_plant.variables import OUTPUTS
-from fmu_plant.vehicle import VehicleParameters
+from hypersonic_cosim.builder import native_interface
+from hypersonic_cosim.builder.native_interface import DERIVATIVES, NOMINALS
+from hypersonic_cosim.closed_loop.metrics import meets_spec, of_cosimulation
+from hypersonic_cosim.fmu_plant.dynamics import STATE_NAMES, rates
+from hypersonic_cosim.fmu_plant.trim import trim
+from hypersonic_cosim.fmu_plant.variables import OUTPUTS
+from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
+from hypersonic_cosim.master import simulate_ssp
 
 OUTPUT_NAMES = [v.name for v in OUTPUTS]
 #: the native plant's Co-Simulation against the pythonfmu plant, per output, in units of the output's largest
@@ -36,12 +36,12 @@ def native_fmu(built_fmus):
 def test_generated_sources_are_current():
     """The committed C is what the derivation and the variable table give today."""
     pytest.importorskip("sympy", reason="the derive extra (sympy) is not installed")
-    from fmu_build import derive_c
+    from hypersonic_cosim.builder import derive_c
     source, header = derive_c.generate()
-    assert derive_c.GENERATED_C.read_text() == source, "run: python -m fmu_build.derive_c"
-    assert derive_c.GENERATED_H.read_text() == header, "run: python -m fmu_build.derive_c"
+    assert derive_c.GENERATED_C.read_text() == source, "run: python -m hypersonic_cosim.builder.derive_c"
+    assert derive_c.GENERATED_H.read_text() == header, "run: python -m hypersonic_cosim.builder.derive_c"
     assert native_interface.GENERATED.read_text() == native_interface.generate(), \
-        "run: python -m fmu_build.native_interface"
+        "run: python -m hypersonic_cosim.builder.native_interface"
 
 
 def test_validates_and_has_the_pythonfmu_plants_variables(native_fmu, plant_fmu):

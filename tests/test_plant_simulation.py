@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fmu_plant.dynamics import rates
-from fmu_plant.errors import EnvelopeError, InvalidInputError, InvalidParameterError
-from fmu_plant.simulation import PlantSimulation
-from fmu_plant.trim import trim
-from fmu_plant.vehicle import VehicleParameters
+from hypersonic_cosim.fmu_plant.dynamics import rates
+from hypersonic_cosim.fmu_plant.errors import EnvelopeError, InvalidInputError, InvalidParameterError
+from hypersonic_cosim.fmu_plant.simulation import PlantSimulation
+from hypersonic_cosim.fmu_plant.trim import trim
+from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
 STATE_SCALE = np.array([1e4, 1.0, 1e5, 1.0, 1.0, 1.0, 1.0])
 #: Stated agreement with solve_ivp (DOP853, rtol 1e-13: a solve at rtol 1e-10

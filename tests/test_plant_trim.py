@@ -1,15 +1,15 @@
-"""Trim and linearisation of the plant against plant.md's published values."""
+"""Trim and linearisation of the plant against docs/plant-model.md's published values."""
 import numpy as np
 import pytest
 
-from fmu_plant.aerodynamics import COEFFICIENT_SETS
-from fmu_plant.derivatives import jacobians
-from fmu_plant.dynamics import rates
-from fmu_plant.errors import InvalidParameterError
-from fmu_plant.trim import trim
-from fmu_plant.vehicle import VehicleParameters
+from hypersonic_cosim.fmu_plant.aerodynamics import COEFFICIENT_SETS
+from hypersonic_cosim.fmu_plant.derivatives import jacobians
+from hypersonic_cosim.fmu_plant.dynamics import rates
+from hypersonic_cosim.fmu_plant.errors import InvalidParameterError
+from hypersonic_cosim.fmu_plant.trim import trim
+from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
-# plant.md: "Expect about alpha 0.0312 rad, beta 0.176, delta_e -0.0069 rad" at
+# docs/plant-model.md: "Expect about alpha 0.0312 rad, beta 0.176, delta_e -0.0069 rad" at
 # V_0 = 15,060 ft/s (Mach 15 with a(110,000 ft) = 1004.0 ft/s), h_0 = 110,000 ft
 PUBLISHED_TRIM = {"alpha": (0.0312, 5e-5), "beta": (0.176, 5e-4), "delta_e": (-0.0069, 5e-5)}
 
@@ -58,7 +58,7 @@ def test_no_trim_is_refused_with_the_residual():
 
 
 def test_often_quoted_trim_is_not_a_trim():
-    """plant.md: (0.0315, 0.183, -0.0066) is not an exact trim of these equations."""
+    """docs/plant-model.md: (0.0315, 0.183, -0.0066) is not an exact trim of these equations."""
     vehicle = VehicleParameters()
     x = (15 * 1004.019, 0.0, 110_000.0, 0.0315, 0.0, 0.183, 0.0)
     V_dot, gamma_dot, *_ = rates(x, (0.183, -0.0066), vehicle)

@@ -7,8 +7,8 @@ from fmpy.validation import validate_fmu
 from scipy import signal
 
 from fmi_support import Slave
-from fmu_reference.commands import PrefilteredStep, SinusoidCommand
-from fmu_reference.variables import OUTPUTS
+from hypersonic_cosim.fmu_reference.commands import PrefilteredStep, SinusoidCommand
+from hypersonic_cosim.fmu_reference.variables import OUTPUTS
 
 NAMES = [v.name for v in OUTPUTS]
 

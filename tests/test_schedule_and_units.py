@@ -3,9 +3,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from cosim.schedule import plan
-from cosim.ssd import Connection, with_units
-from cosim.units import Unit, conversion
+from hypersonic_cosim.master.schedule import plan
+from hypersonic_cosim.master.ssd import Connection, with_units
+from hypersonic_cosim.master.units import Unit, conversion
 
 KELVIN = Unit("K", (0, 0, 0, 0, 1, 0, 0, 0))
 CELSIUS = Unit("degC", KELVIN.exponents, 1.0, 273.15)

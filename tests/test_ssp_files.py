@@ -7,11 +7,11 @@ from pathlib import Path
 import pytest
 from lxml import etree
 
-from closed_loop.scenario import Scenario
-from cosim.ssd import NS, SCHEMAS, read_system
-from fmu_build import parameter_sets
-from fmu_plant.atmosphere import speed_of_sound
-from fmu_reference.commands import ReferenceParameters
+from hypersonic_cosim.builder import parameter_sets
+from hypersonic_cosim.closed_loop.scenario import Scenario
+from hypersonic_cosim.fmu_plant.atmosphere import speed_of_sound
+from hypersonic_cosim.fmu_reference.commands import ReferenceParameters
+from hypersonic_cosim.master.ssd import NS, SCHEMAS, read_system
 
 SYSTEM = Path(__file__).resolve().parents[1] / "ssp" / "HypersonicLoop"
 FILES = [("SystemStructure.ssd", "SystemStructureDescription.xsd")] + [
@@ -58,9 +58,9 @@ def _values(name):
 
 @pytest.mark.parametrize("name", ["plant.ssv", "controller.ssv", "reference.ssv"])
 def test_parameter_sets_are_generated_from_the_variable_tables(name):
-    """One truth: the committed .ssv files are what fmu_build.parameter_sets writes from the tables."""
+    """One truth: the committed .ssv files are what hypersonic_cosim.builder.parameter_sets writes from the tables."""
     assert (SYSTEM / "resources" / name).read_bytes() == parameter_sets.hypersonic_loop()[name], \
-        "run: python -m fmu_build.parameter_sets"
+        "run: python -m hypersonic_cosim.builder.parameter_sets"
 
 
 def test_parameter_sets_hold_the_scenario():

@@ -5,9 +5,9 @@ import fmpy.fmi2
 import pytest
 from lxml import etree
 
-from cosim import simulate_ssp
-from cosim.errors import SystemDescriptionError
-from cosim.ssd import NS, read_system
+from hypersonic_cosim.master import simulate_ssp
+from hypersonic_cosim.master.errors import SystemDescriptionError
+from hypersonic_cosim.master.ssd import NS, read_system
 from ssp_support import connection_to, connector, edit_ssd
 
 

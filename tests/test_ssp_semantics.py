@@ -3,9 +3,9 @@
 import pytest
 from lxml import etree
 
-from cosim import simulate_ssp
-from cosim.errors import SystemDescriptionError
-from cosim.ssd import NS, read_system
+from hypersonic_cosim.master import simulate_ssp
+from hypersonic_cosim.master.errors import SystemDescriptionError
+from hypersonic_cosim.master.ssd import NS, read_system
 from ssp_support import connection_to, connector, edit_ssd
 
 SSD, SSC, SSV = (f"{{{NS[k]}}}" for k in ("ssd", "ssc", "ssv"))

@@ -8,11 +8,12 @@ unit catalogue. Angles carry rad; an equation is homogeneous up to rad, as in SI
 import pytest
 
 from fmi_support import CONTROLLER_TABLE
-from fmu_build.units import CATALOGUE
-from fmu_controller.description import winged_cone
-from fmu_masses.variables import VARIABLES as MASSES
-from fmu_plant.variables import VARIABLES as PLANT
-from fmu_reference.variables import VARIABLES as REFERENCE
+from hypersonic_cosim.builder.units import CATALOGUE
+from hypersonic_cosim.fmu_controller.description import winged_cone
+from hypersonic_cosim.fmu_masses.variables import VARIABLES as MASSES
+from hypersonic_cosim.fmu_plant.variables import VARIABLES as PLANT
+from hypersonic_cosim.fmu_reference.variables import VARIABLES as REFERENCE
+from hypersonic_cosim.registry import PACKAGES
 
 BASES = ("kg", "m", "s", "rad")
 
@@ -147,7 +148,17 @@ def test_every_declared_unit_has_the_dimension_of_its_equation(table, expected):
     assert not wrong, wrong
 
 
-def test_every_variable_has_a_description_and_a_catalogued_unit():
-    for table in (PLANT, REFERENCE, CONTROLLER_TABLE, MASSES):
-        for v in table:
-            assert v.description and v.unit in CATALOGUE, v.name
+#: every variable table an FMU of the registry is built from: its pythonfmu FMUs' and the paper's controller's
+REGISTERED = {**{fmu.model_name: record.load(fmu.variables) for record in PACKAGES for fmu in record.fmus},
+              "AdaptiveSlidingController": CONTROLLER_TABLE}
+
+
+def test_the_dimensional_analysis_covers_every_registered_table():
+    checked = (PLANT, REFERENCE, CONTROLLER_TABLE, MASSES)
+    assert all(any(table is c for c in checked) for table in REGISTERED.values()), sorted(REGISTERED)
+
+
+@pytest.mark.parametrize("model", sorted(REGISTERED))
+def test_every_variable_has_a_description_and_a_catalogued_unit(model):
+    for v in REGISTERED[model]:
+        assert v.description and v.unit in CATALOGUE, v.name

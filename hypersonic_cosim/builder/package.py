@@ -1,0 +1,108 @@
+"""Build one FMU with pythonfmu, complete its model description, and validate it.
+
+Every FMU's pythonfmu script is written here, from the same template: it
+imports (or, for an exported controller, makes) the FMU's class from the
+model's package and keeps pythonfmu from freeing the script's globals
+(:func:`hypersonic_cosim.fmu_runtime.slave.hold_script_globals`). pythonfmu 0.7.0 executes a
+script's source again at every fmi2Instantiate; a script that only binds an
+existing class creates nothing new each time, so instances cost no memory that
+outlives them.
+"""
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+from fmpy.validation import validate_fmu
+from pythonfmu import FmuBuilder
+
+from .model_description import complete
+
+#: FMI capability flags every project FMU declares: it runs without an external
+#: tool, and get/set/serialize of the FMU state cover its whole internal state.
+CAPABILITIES = dict(needsExecutionTool=False, canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+
+
+class FmuBuildError(RuntimeError):
+    """The FMU cannot be built as specified, or the built FMU does not pass fmpy's validation."""
+
+
+def _rewrite_model_description(fmu, variables):
+    """Replace modelDescription.xml in the archive ``fmu`` (zip entries cannot be replaced in place)."""
+    with zipfile.ZipFile(fmu) as source:
+        entries = [(info, source.read(info)) for info in source.infolist()]
+    with tempfile.NamedTemporaryFile(dir=fmu.parent, suffix=".fmu", delete=False) as handle:
+        staging = Path(handle.name)
+    with zipfile.ZipFile(staging, "w", zipfile.ZIP_DEFLATED) as target:
+        for info, data in entries:
+            if info.filename == "modelDescription.xml":
+                data = complete(data, variables)
+            target.writestr(info.filename, data)
+    staging.chmod(0o644)  # an FMU is a document to share, not a private file (NamedTemporaryFile makes 0600)
+    staging.replace(fmu)
+
+
+def check_exposed(name, missing):
+    """Fail the build when a field of the model core's parameter record has no FMU parameter."""
+    if missing:
+        raise FmuBuildError(f"{name}: the core's parameter(s) {', '.join(missing)} have no FMU parameter in the "
+                            f"variable table")
+
+
+SCRIPT = '''"""pythonfmu script of the {name} FMU, written by hypersonic_cosim.builder.package."""
+from {package}.fmi.slave import hold_script_globals
+
+hold_script_globals(globals())
+{body}
+'''
+
+
+def build_fmu(name, package, body, project_files, variables, destination):
+    """Build ``<destination>/<name>.fmu``: pythonfmu class ``name`` of the model package ``package``.
+
+    ``body`` is the script's code after the globals are held: it must bind ``name`` to
+    the class. ``project_files`` (folders or files) are shipped in resources/;
+    ``variables`` is the FMU's variable table. Returns the FMU's path; raises
+    :class:`FmuBuildError` listing fmpy's validation problems, if any.
+    """
+    destination = Path(destination)
+    destination.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="fmu_script_") as work:
+        script = Path(work) / f"{name}_fmu.py"  # the FMU's top-level module: unique among the project's FMUs
+        script.write_text(SCRIPT.format(name=name, package=package, body=body))
+        # pythonfmu imports the script (and so the FMU's package) to read the class before it copies the
+        # project files: the shipped folder of the package is importable under the FMU's name meanwhile
+        shipped = [str(Path(p).parent) for p in project_files if Path(p).name == package]
+        sys.path[:0] = shipped
+        try:
+            fmu = Path(FmuBuilder.build_FMU(script, dest=destination, project_files=project_files,
+                                            **CAPABILITIES))
+        finally:
+            del sys.path[:len(shipped)]
+            # the next build must read its script and package afresh, and an FMU this process loads later
+            # must import its own unpacked copy, not the one shipped from the build's folder
+            for module in [m for m in sys.modules if m == script.stem or m.split(".")[0] == package]:
+                del sys.modules[module]
+    if fmu.name != f"{name}.fmu":
+        raise FmuBuildError(f"pythonfmu named the FMU {fmu.name}, expected {name}.fmu")
+    _rewrite_model_description(fmu, variables)
+    problems = validate_fmu(str(fmu))
+    if problems:
+        raise FmuBuildError(f"{fmu.name} fails validation:\n" + "\n".join(problems))
+    return fmu
+
+
+def pack_system(system_folder, fmus, destination, resources=None):
+    """Pack the runnable .ssp: ``system_folder``'s SystemStructure.ssd at the root, the parameter sets of
+    ``resources`` (default: the system's resources/ folder) and the built ``fmus`` under resources/.
+    Returns the archive's path."""
+    system_folder, destination = Path(system_folder), Path(destination)
+    resources = Path(resources) if resources is not None else system_folder / "resources"
+    with zipfile.ZipFile(destination, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.write(system_folder / "SystemStructure.ssd", "SystemStructure.ssd")
+        for resource in sorted(resources.iterdir()):
+            archive.write(resource, f"resources/{resource.name}")
+        for fmu in fmus:
+            archive.write(fmu, f"resources/{Path(fmu).name}")
+    destination.chmod(0o644)
+    return destination

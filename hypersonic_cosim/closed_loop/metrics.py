@@ -1,0 +1,114 @@
+"""The figures a run is judged by: tracking errors beside what the commands did.
+
+Tracking inside the spec can hide a chattering elevator, so every report puts
+the commands' size, rate and step-to-step change next to the errors. One
+function per kind of figure, over plain arrays: the direct loop's columns and
+the co-simulation's results feed the same code.
+"""
+import math
+from functools import cache
+
+import numpy as np
+
+from hypersonic_cosim.fmu_controller.description import DESCRIPTIONS, load_description
+from hypersonic_cosim.fmu_plant.derivatives import input_output_form
+from hypersonic_cosim.fmu_plant.variables import configuration_from
+
+#: The seed's spec: |V - V_d| < 1 ft/s from 20 s on, |h - h_d| < 1 ft from 25 s on.
+VELOCITY_FROM, ALTITUDE_FROM, TOLERANCE = 20.0, 25.0, 1.0
+#: Chatter is judged once the transient is over, from the velocity spec's start [s]
+CHATTER_FROM = VELOCITY_FROM
+#: Issue 9's limit on the elevator's step-to-step change after 20 s [deg]
+CHATTER_LIMIT = 0.05
+#: The paper's controller description, the project's own file
+PAPER_DESCRIPTION = DESCRIPTIONS / "winged_cone.toml"
+
+
+@cache
+def _paper_b():
+    """The paper's b [ft/s4], read once per process."""
+    return load_description(PAPER_DESCRIPTION).design["b"]
+
+
+def _largest(values):
+    """max of ``values``; NaN for a run too short to reach the window (it cannot meet the spec)."""
+    return float(values.max()) if values.size else math.nan
+
+
+def tracking(t, V, V_d, h, h_d, alpha, gamma):
+    """Max |V - V_d| [ft/s] for t >= 20 s, max |h - h_d| [ft] for t >= 25 s, and the largest workspace
+    excursions from the start (V [ft/s], h [ft], alpha and gamma [deg])."""
+    return {"velocity_error": _largest(np.abs(V - V_d)[t >= VELOCITY_FROM]),
+            "altitude_error": _largest(np.abs(h - h_d)[t >= ALTITUDE_FROM]),
+            "max_dV": float(np.abs(V - V[0]).max()), "max_dh": float(np.abs(h - h[0]).max()),
+            "max_alpha_deg": math.degrees(float(np.abs(alpha).max())),
+            "max_gamma_deg": math.degrees(float(np.abs(gamma).max()))}
+
+
+def commands(t, beta_c, delta_e, limited):
+    """What the commands did, sampled at the communication points ``t`` [s].
+
+    largest |delta_e| [deg] and its largest rate |delta_e(k+1) - delta_e(k)| / h [deg/s]
+    over the run; the throttle command's range [-]; the time the controller's command
+    was held by an actuator limit [s]; and the chatter: the largest step-to-step
+    change of delta_e [deg] from 20 s on.
+    """
+    elevator = np.degrees(delta_e)
+    steps = np.diff(t)
+    change = np.abs(np.diff(elevator))
+    late = t[1:] >= CHATTER_FROM
+    return {"max_elevator_deg": float(np.abs(elevator).max()),
+            "max_elevator_rate_deg_s": float((change / steps).max()),
+            "throttle_min": float(beta_c.min()), "throttle_max": float(beta_c.max()),
+            "time_limited_s": float(steps[np.asarray(limited[:-1]) != 0].sum()),
+            "chatter_deg": float(change[late].max()) if late.any() else math.nan}
+
+
+def meets_spec(figures):
+    return figures["velocity_error"] < TOLERANCE and figures["altitude_error"] < TOLERANCE
+
+
+def is_clean(figures):
+    """Spec met and the elevator's step-to-step change after 20 s under 0.05 deg."""
+    return meets_spec(figures) and figures["chatter_deg"] < CHATTER_LIMIT
+
+
+def of_direct(result):
+    """Tracking and command figures of a :func:`hypersonic_cosim.closed_loop.direct.run` result."""
+    r = result
+    return {**tracking(r["time"], r["V"], r["V_d"], r["h"], r["h_d"], r["alpha"], r["gamma"]),
+            **commands(r["time"], r["beta_c"], r["delta_e"], r["limited"])}
+
+
+def of_cosimulation(column):
+    """Tracking and command figures of the HypersonicLoop system's results ({name: array})."""
+    c = column
+    return {**tracking(c["time"], c["plant.V"], c["reference.V_d"], c["plant.h"], c["reference.h_d"],
+                       c["plant.alpha"], c["plant.gamma"]),
+            **commands(c["time"], c["controller.beta_c"], c["controller.delta_e"], c["controller.limited"])}
+
+
+#: the plant states in the order the plant's equations take them
+STATES = ("plant.V", "plant.gamma", "plant.h", "plant.alpha", "plant.q", "plant.beta", "plant.beta_dot")
+
+
+def gain_bound(column, vehicle, every=10):
+    """The smallest eigenvalue of (B + B^T)/2 [ft/s4] along the run (every ``every``-th point): Assumption 1's
+    mu >= b holds where it is at least the controller's b."""
+    states = np.column_stack([column[name][::every] for name in STATES])
+    smallest = math.inf
+    for x in states:
+        B = np.array(input_output_form(tuple(x), vehicle)[1])
+        smallest = min(smallest, float(np.linalg.eigvalsh((B + B.T) / 2)[0]))
+    return smallest
+
+
+def of_campaign_run(column, drawn):
+    """A Monte Carlo run's figures: those of :func:`of_cosimulation`, the spec and chatter flags, and
+    whether the controller's b stayed below the plant's gain along the run (the drawn vehicle's B)."""
+    plant = {name.split(".", 1)[1]: value for name, value in drawn.items() if name.startswith("plant.")}
+    b = drawn.get("controller.b", _paper_b())
+    figures = of_cosimulation(column)
+    bound = gain_bound(column, configuration_from(plant).vehicle)
+    return {**figures, "lambda_min": bound, "b_respected": bound >= b, "meets_spec": meets_spec(figures),
+            "clean": is_clean(figures)}

@@ -1,0 +1,112 @@
+"""The paper's tracking figures and what the commands did: the co-simulation beside the direct-loop baselines.
+
+``python -m hypersonic_cosim.closed_loop.report results/results.arrows`` prints, and writes beside
+the results as summary.md, the tables the README quotes: the adaptive
+controller through the FMUs (from the results file) and, in the direct loop,
+the known-model baseline, the same law without adaptation, and the law with
+the integral option of docs/derivation.md section 11.
+"""
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from hypersonic_cosim.fmu_controller.description import PER_OUTPUT, winged_cone
+from hypersonic_cosim.fmu_plant.sensors import Sensors
+from hypersonic_cosim.master.results import read_results
+
+from .direct import run
+from .metrics import CHATTER_LIMIT, is_clean, meets_spec, of_cosimulation, of_direct
+from .scenario import Scenario
+
+#: The integral option's settings the README reports (docs/derivation.md, section 11)
+INTEGRAL_OPTION = {"k_I": (0.5, 0.5), "Phi": 14.0}
+#: Output feedback (section 12): only V and h measured, with the integral option and a wider boundary layer
+OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (0.5, 0.5), "Phi": 30.0}
+#: Sensor noise the README reports: standard deviations per 1 ms sample (section 12)
+SENSOR_NOISE = Sensors(V_noise=0.05, h_noise=0.1, seed=1)
+
+
+def controller_overrides(settings, component="controller"):
+    """The controller record's ``settings`` ({field: value}) as the winged-cone FMU's parameter overrides."""
+    per_output = {field: key for key, field in PER_OUTPUT.items()}
+    names = [o.name for o in winged_cone().outputs]
+    overrides = {}
+    for field, value in settings.items():
+        if field in per_output:
+            overrides.update({f"{component}.{per_output[field]}_{n}": v for n, v in zip(names, value)})
+        else:
+            overrides[f"{component}.{field}"] = value
+    return overrides
+
+
+def noise_overrides(sensors=SENSOR_NOISE, component="plant"):
+    """``sensors`` as the plant FMU's parameter overrides."""
+    return {f"{component}.V_noise": sensors.V_noise, f"{component}.h_noise": sensors.h_noise,
+            f"{component}.noise_seed": sensors.seed}
+
+
+def with_controller(settings, scenario=None):
+    """``scenario`` (default: the paper's) with the controller's ``settings`` changed."""
+    scenario = scenario or Scenario()
+    return replace(scenario, controller=replace(scenario.controller, **settings))
+
+
+def with_integral(scenario=None):
+    return with_controller(INTEGRAL_OPTION, scenario)
+
+
+def with_noise(scenario=None, sensors=SENSOR_NOISE):
+    scenario = scenario or Scenario()
+    return replace(scenario, plant=replace(scenario.plant, sensors=sensors))
+
+
+def figures(result):
+    """The figures of a direct-loop result, or the reason it stopped."""
+    return f"{result['failure']}" if "failure" in result else of_direct(result)
+
+
+def tracking_table(rows):
+    lines = ["| controller | max abs(V - V_d), t >= 20 s | max abs(h - h_d), t >= 25 s | max abs(V - V_0) | "
+             "max abs(h - h_0) | max abs(alpha) | meets the spec |", "|---|---|---|---|---|---|---|"]
+    for name, f in rows:
+        if isinstance(f, str):
+            lines.append(f"| {name} | - | - | - | - | - | no: {f} |")
+            continue
+        lines.append(f"| {name} | {f['velocity_error']:.3f} ft/s | {f['altitude_error']:.3f} ft | "
+                     f"{f['max_dV']:.1f} ft/s | {f['max_dh']:.1f} ft | {f['max_alpha_deg']:.2f} deg | "
+                     f"{'yes' if meets_spec(f) else 'no'} |")
+    return "\n".join(lines)
+
+
+def commands_table(rows):
+    lines = ["| controller | max abs(delta_e) | max delta_e rate | beta_c range | time limited | "
+             f"chatter: max abs(delta_e(k+1) - delta_e(k)), t >= 20 s | clean (< {CHATTER_LIMIT} deg, spec met) |",
+             "|---|---|---|---|---|---|---|"]
+    for name, f in rows:
+        if isinstance(f, str):
+            lines.append(f"| {name} | - | - | - | - | - | - |")
+            continue
+        lines.append(f"| {name} | {f['max_elevator_deg']:.2f} deg | {f['max_elevator_rate_deg_s']:.1f} deg/s | "
+                     f"[{f['throttle_min']:.3f}, {f['throttle_max']:.3f}] | {f['time_limited_s']:.3f} s | "
+                     f"{f['chatter_deg']:.4f} deg | {'yes' if is_clean(f) else 'no'} |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    results = Path((argv or sys.argv[1:])[0])
+    rows = [("adaptive, through the FMUs (SSP master)", of_cosimulation(read_results(results))),
+            ("adaptive + integral option, direct loop", figures(run(with_integral()))),
+            ("known model, direct loop (exact f and mu, estimators off)", figures(run(Scenario(), "known"))),
+            ("no adaptation, direct loop (weights frozen at 0)", figures(run(Scenario(), "frozen"))),
+            ("output feedback (V, h measured only), direct loop", figures(run(with_controller(OUTPUT_FEEDBACK)))),
+            ("derivatives supplied, sensor noise on V and h, direct loop", figures(run(with_noise()))),
+            ("output feedback, sensor noise on V and h, direct loop",
+             figures(run(with_noise(with_controller(OUTPUT_FEEDBACK)))))]
+    text = f"{tracking_table(rows)}\n\n{commands_table(rows)}"
+    results.with_name("summary.md").write_text(text + "\n")
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
