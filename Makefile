@@ -12,9 +12,11 @@ setup: $(STAMP)
 
 # the virtual environment is (re)made whenever the project's dependencies change
 $(STAMP): pyproject.toml setup.py hypersonic_cosim/registry.py
+	@echo "make setup: creating $(VENV) and installing the project with its dependencies (a few minutes the first time)"
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test,derive,plot,interop,docs]'
+	@echo "make setup: installed; Debian's packages next"
 	# Ecos (ecospy) needs Debian's libtbb12, and its wheel installs its ecos and proxyfmu
 	# executables without execute bits
 	ldconfig -p | grep -q 'libtbb\.so\.12 ' || $(SUDO) sh -c 'apt-get update -qq && apt-get install -y -qq libtbb12' || \

@@ -8,7 +8,9 @@ script's source again at every fmi2Instantiate; a script that only binds an
 existing class creates nothing new each time, so instances cost no memory that
 outlives them.
 """
+import py_compile
 import sys
+import sysconfig
 import tempfile
 import zipfile
 from pathlib import Path
@@ -27,17 +29,38 @@ class FmuBuildError(RuntimeError):
     """The FMU cannot be built as specified, or the built FMU does not pass fmpy's validation."""
 
 
-def _rewrite_model_description(fmu, variables):
-    """Replace modelDescription.xml in the archive ``fmu`` (zip entries cannot be replaced in place)."""
+def _bytecode(name, source, work):
+    """The byte code of the module source ``source`` as a hash-checked .pyc (valid whatever the file times)."""
+    path, cached = Path(work) / "module.py", Path(work) / "module.pyc"
+    path.write_bytes(source)
+    py_compile.compile(str(path), str(cached), dfile=name, doraise=True,
+                       invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH)
+    return cached.read_bytes()
+
+
+def _complete_archive(fmu, variables):
+    """Replace modelDescription.xml in the archive ``fmu`` (zip entries cannot be replaced in place) and add the
+    byte code of every Python module it runs from source.
+
+    An FMU is unpacked into a new folder at every load, where Python would compile each module again (0.1 s
+    of a one-step run of the three pythonfmu FMUs); a hash-checked .pyc beside the source is taken instead,
+    for the building interpreter's version (another ignores it). A module shipped compiled needs none."""
     with zipfile.ZipFile(fmu) as source:
         entries = [(info, source.read(info)) for info in source.infolist()]
+    names = {info.filename for info, _ in entries}
+    extension = sysconfig.get_config_var("EXT_SUFFIX")
     with tempfile.NamedTemporaryFile(dir=fmu.parent, suffix=".fmu", delete=False) as handle:
         staging = Path(handle.name)
-    with zipfile.ZipFile(staging, "w", zipfile.ZIP_DEFLATED) as target:
+    with zipfile.ZipFile(staging, "w", zipfile.ZIP_DEFLATED) as target, tempfile.TemporaryDirectory() as work:
         for info, data in entries:
             if info.filename == "modelDescription.xml":
                 data = complete(data, variables)
             target.writestr(info.filename, data)
+            folder, _, module = info.filename.rpartition("/")
+            if (info.filename.startswith("resources/") and module.endswith(".py")
+                    and f"{folder}/{module[:-3]}{extension}" not in names):
+                cached = f"{folder}/__pycache__/{module[:-3]}.{sys.implementation.cache_tag}.pyc"
+                target.writestr(cached, _bytecode(info.filename, data, work))
     staging.chmod(0o644)  # an FMU is a document to share, not a private file (NamedTemporaryFile makes 0600)
     staging.replace(fmu)
 
@@ -85,7 +108,7 @@ def build_fmu(name, package, body, project_files, variables, destination):
                 del sys.modules[module]
     if fmu.name != f"{name}.fmu":
         raise FmuBuildError(f"pythonfmu named the FMU {fmu.name}, expected {name}.fmu")
-    _rewrite_model_description(fmu, variables)
+    _complete_archive(fmu, variables)
     problems = validate_fmu(str(fmu))
     if problems:
         raise FmuBuildError(f"{fmu.name} fails validation:\n" + "\n".join(problems))

@@ -92,16 +92,30 @@ def commands_table(rows):
     return "\n".join(lines)
 
 
+#: the direct-loop baselines the report runs beside the co-simulation: (label, the run)
+BASELINES = (
+    ("adaptive + integral option, direct loop", lambda: run(with_integral())),
+    ("known model, direct loop (exact f and mu, estimators off)", lambda: run(Scenario(), "known")),
+    ("no adaptation, direct loop (weights frozen at 0)", lambda: run(Scenario(), "frozen")),
+    ("output feedback (V, h measured only), direct loop", lambda: run(with_controller(OUTPUT_FEEDBACK))),
+    ("derivatives supplied, sensor noise on V and h, direct loop", lambda: run(with_noise())),
+    ("output feedback, sensor noise on V and h, direct loop",
+     lambda: run(with_noise(with_controller(OUTPUT_FEEDBACK)))),
+)
+
+
 def main(argv=None):
+    from hypersonic_cosim.progress import Progress, percent_eta
     results = Path((argv or sys.argv[1:])[0])
-    rows = [("adaptive, through the FMUs (SSP master)", of_cosimulation(read_results(results))),
-            ("adaptive + integral option, direct loop", figures(run(with_integral()))),
-            ("known model, direct loop (exact f and mu, estimators off)", figures(run(Scenario(), "known"))),
-            ("no adaptation, direct loop (weights frozen at 0)", figures(run(Scenario(), "frozen"))),
-            ("output feedback (V, h measured only), direct loop", figures(run(with_controller(OUTPUT_FEEDBACK)))),
-            ("derivatives supplied, sensor noise on V and h, direct loop", figures(run(with_noise()))),
-            ("output feedback, sensor noise on V and h, direct loop",
-             figures(run(with_noise(with_controller(OUTPUT_FEEDBACK)))))]
+    rows = [("adaptive, through the FMUs (SSP master)", of_cosimulation(read_results(results)))]
+    # each baseline is a 60 s direct-loop run of several seconds: a log hears of every one (every=0)
+    progress = Progress(len(BASELINES), lambda done, eta: f"report: {done} of {len(BASELINES)} direct-loop "
+                        f"baselines run, {percent_eta(done, len(BASELINES), eta)}", every=0.0, unit="baseline",
+                        desc="report")
+    for k, (label, baseline) in enumerate(BASELINES, 1):
+        rows.append((label, figures(baseline())))
+        progress.update(k)
+    progress.close()
     text = f"{tracking_table(rows)}\n\n{commands_table(rows)}"
     results.with_name("summary.md").write_text(text + "\n")
     print(text)
