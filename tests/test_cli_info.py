@@ -93,3 +93,14 @@ def test_a_malformed_system_or_fmu_is_refused_in_one_line(tmp_path, make, messag
     assert done.returncode == 2 and done.stdout == ""
     lines = done.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("hypersonic-cosim: refused: ") and message in lines[0], lines
+
+
+def test_a_reader_that_closes_the_pipe_early_is_no_fault(built_fmus):
+    """``info X | head -1``: the reader leaves before the listing is written; no traceback, no 'internal error',
+    exit 141 (128 + SIGPIPE, as a command the signal ends). The pipe is closed before the command writes."""
+    system = built_fmus["HypersonicPlant.fmu"].with_name("HypersonicLoop.ssp")
+    child = subprocess.Popen([sys.executable, "-m", "hypersonic_cosim.cli", "info", str(system)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child.stdout.close()
+    stderr = child.stderr.read()
+    assert child.wait(timeout=300) == 141 and stderr == "", stderr

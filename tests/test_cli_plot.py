@@ -51,7 +51,6 @@ def test_a_missing_results_file_or_signal_is_refused_in_one_line(tmp_path, monke
 def test_the_real_plot_writes_a_png(results, tmp_path):
     """Through the colleague's hypersonic_cosim.plotting (skipped until it exists)."""
     pytest.importorskip("hypersonic_cosim.plotting")
-    pytest.importorskip("matplotlib")
     out = tmp_path / "q.png"
     done = subprocess.run([COMMAND, "plot", str(results), "plant.q1", "controller.u1", "--out", str(out)],
                           capture_output=True, text=True, timeout=120)

@@ -12,8 +12,6 @@ import pytest
 
 from hypersonic_cosim.master.results import Signal, open_writer
 
-pytest.importorskip("matplotlib", reason="the plot extra (matplotlib) is not installed")
-
 SPEC = Path(__file__).resolve().parents[1] / "ssp" / "HypersonicLoop" / "resources" / "spec.toml"
 
 

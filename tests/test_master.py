@@ -175,7 +175,6 @@ def test_command_line_run_and_convert(system, tmp_path):
 
 
 def test_figure_from_a_results_file(system, tmp_path):
-    pytest.importorskip("matplotlib", reason="the plot extra (matplotlib) is not installed")
     simulate_ssp(system, stop_time=0.5, output_file=tmp_path / "results.arrows")
     plotted = subprocess.run([sys.executable, "-m", "hypersonic_cosim.closed_loop.figure",
                               str(tmp_path / "results.arrows")],
