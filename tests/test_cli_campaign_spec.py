@@ -17,14 +17,8 @@ from hypersonic_cosim.master.errors import SystemDescriptionError
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMAND = str(Path(sys.executable).with_name("hypersonic-cosim"))
-MASSES_DISPERSIONS = """
-[[dispersion]]
-variable = "plant.m1"
-distribution = "uniform"
-low = 1.8
-high = 2.2
-source = "test: the first mass within 10 %"
-"""
+#: the coupled masses' own dispersions file, as a user runs it
+MASSES_DISPERSIONS = (ROOT / "ssp" / "CoupledMasses" / "dispersions.toml").read_text()
 
 
 def _spec(system):
