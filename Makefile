@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml setup.py hypersonic_cosim/registry.py
 	@echo "make setup: creating $(VENV) and installing the project with its dependencies (a few minutes the first time)"
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test,derive,plot,interop,docs]'
+	$(PY) -m pip install --quiet -e '.[test,derive,interop,docs]'
 	@echo "make setup: installed; Debian's packages next"
 	# Ecos (ecospy) needs Debian's libtbb12, and its wheel installs its ecos and proxyfmu
 	# executables without execute bits
@@ -23,6 +23,13 @@ $(STAMP): pyproject.toml setup.py hypersonic_cosim/registry.py
 	  { echo "make setup: Ecos needs Debian's libtbb12 and apt-get could not install it (it needs root or sudo):" \
 	    "run 'sudo apt-get install libtbb12', then make setup again" >&2; exit 1; }
 	$(PY) -c "import ecospy, pathlib; [p.chmod(0o755) for p in (pathlib.Path(ecospy.__file__).parent / 'binaries').iterdir() if p.suffix in ('', '.so')]"
+	# the native FMUs' win64 binaries are cross-compiled with Debian's mingw-w64; wine64 runs one in the tests
+	# (optional: without it the test under wine is skipped, the DLL's export and import tables still tested)
+	command -v x86_64-w64-mingw32-gcc >/dev/null || $(SUDO) sh -c 'apt-get update -qq && apt-get install -y -qq gcc-mingw-w64-x86-64' || \
+	  { echo "make setup: the native FMUs' Windows binaries need Debian's gcc-mingw-w64-x86-64 and apt-get could not" \
+	    "install it (it needs root or sudo): run 'sudo apt-get install gcc-mingw-w64-x86-64', then make setup again" >&2; exit 1; }
+	[ -x /usr/lib/wine/wine64 ] || $(SUDO) sh -c 'apt-get update -qq && apt-get install -y -qq wine64' || \
+	  echo "make setup: wine64 not installed: tests/test_native_layer.py skips the run under wine"
 	touch $@
 
 # the master's compiled loop, again where hypersonic_cosim/master/stepping.pyx changed since the install built it

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include "model_repr.h"
 #include "plant_model.h"
 
 static const char *const STATE_NAMES[7] = {"V", "gamma", "h", "alpha", "q", "beta", "beta_dot"};
@@ -11,26 +12,6 @@ static const int TRIM_ROWS[3] = TRIM_RESIDUAL_ROWS;
 static const char *const VEHICLE_NAMES[12] = {"mass", "pitch_inertia", "reference_area", "mean_chord",
     "elevator_effectiveness", "engine_damping", "engine_frequency", "density_factor", "lift_factor", "drag_factor",
     "moment_factor", "thrust_factor"};
-
-void plant_repr(double value, char *buffer) {
-    char digits[40];
-    int precision, exponent, decimals;
-    if (isnan(value)) { strcpy(buffer, "nan"); return; }
-    if (isinf(value)) { strcpy(buffer, value > 0 ? "inf" : "-inf"); return; }
-    for (precision = 1; precision < 17; precision++) {  /* the fewest digits that read back to the same double */
-        snprintf(digits, sizeof digits, "%.*e", precision - 1, value);
-        if (strtod(digits, NULL) == value) break;
-    }
-    snprintf(digits, sizeof digits, "%.*e", precision - 1, value);
-    exponent = atoi(strchr(digits, 'e') + 1);
-    if (exponent < -4 || exponent >= 16) {  /* where Python's repr switches to the exponent form */
-        strcpy(buffer, digits);
-        return;
-    }
-    decimals = precision - 1 - exponent;
-    snprintf(buffer, 32, "%.*f", decimals > 0 ? decimals : 0, value);
-    if (!strchr(buffer, '.')) strcat(buffer, ".0");
-}
 
 static const plant_equations *equations(const plant_simulation *sim) {
     return &PLANT_EQUATIONS[(int)sim->config.coefficient_set];
@@ -58,7 +39,7 @@ static int check_vehicle(const plant_vehicle *v, char *reason) {
     for (k = 0; k < 12; k++) {
         int damping = strcmp(VEHICLE_NAMES[k], "engine_damping") == 0;  /* an undamped engine is a model too */
         if (!(isfinite(values[k]) && (damping ? values[k] >= 0.0 : values[k] > 0.0))) {
-            plant_repr(values[k], text);
+            model_repr(values[k], text);
             snprintf(reason, PLANT_REASON, "%s = %s must be finite and %s", VEHICLE_NAMES[k], text,
                      damping ? ">= 0" : "> 0");
             return -1;
@@ -74,7 +55,7 @@ static int check_actuators(const plant_actuators *a, char *reason) {
     char text[32], other[32];
     int k;
     for (k = 0; k < 4; k++) {
-        plant_repr(values[k], text);
+        model_repr(values[k], text);
         if (!isfinite(values[k])) {
             snprintf(reason, PLANT_REASON, "%s = %s must be finite", names[k], text);
             return -1;
@@ -85,8 +66,8 @@ static int check_actuators(const plant_actuators *a, char *reason) {
         }
     }
     if (!(0.0 <= a->throttle_min && a->throttle_min < a->throttle_max)) {
-        plant_repr(a->throttle_min, text);
-        plant_repr(a->throttle_max, other);
+        model_repr(a->throttle_min, text);
+        model_repr(a->throttle_max, other);
         snprintf(reason, PLANT_REASON, "throttle range [%s, %s] must satisfy 0 <= throttle_min < throttle_max",
                  text, other);
         return -1;
@@ -103,7 +84,7 @@ static int check_sensors(const plant_sensors *s, char *reason) {
     char text[32];
     int k;
     for (k = 0; k < 2; k++) {
-        plant_repr(values[k], text);
+        model_repr(values[k], text);
         if (!(isfinite(values[k]) && values[k] >= 0)) {
             snprintf(reason, PLANT_REASON, "%s = %s must be finite and >= 0", names[k], text);
             return -1;
@@ -115,7 +96,7 @@ static int check_sensors(const plant_sensors *s, char *reason) {
     }
     for (k = 0; k < 2; k++) {
         if (values[k] != 0.0) {
-            plant_repr(values[k], text);
+            model_repr(values[k], text);
             snprintf(reason, PLANT_REASON, "%s = %s %s: the native plant has no sensor noise (its generator, "
                      "numpy's PCG64, is in HypersonicPlant.fmu only); set V_noise = h_noise = 0 or use "
                      "HypersonicPlant.fmu", names[k], text, units[k]);
@@ -190,8 +171,8 @@ static int trim(const plant_configuration *c, plant_trim_point *point, char *rea
     double mach = c->trim_mach, altitude = c->trim_altitude, speed, unknowns[3], left[3], J[3][3], step[3];
     char a[32], b[32], r0[32], r1[32], r2[32], t[32];
     int iteration, halving, k;
-    plant_repr(mach, a);
-    plant_repr(altitude, b);
+    model_repr(mach, a);
+    model_repr(altitude, b);
     if (!(isfinite(mach) && mach > 0)) {
         snprintf(reason, PLANT_REASON, "trim Mach = %s must be finite and > 0", a);
         return -1;
@@ -221,7 +202,7 @@ static int trim(const plant_configuration *c, plant_trim_point *point, char *rea
         if (halving == TRIM_HALVINGS) break;  /* no step reduces the residual any more: as close as rounding allows */
     }
     if (!(largest(left) <= TRIM_TOLERANCE)) {
-        plant_repr(left[0], r0); plant_repr(left[1], r1); plant_repr(left[2], r2); plant_repr(TRIM_TOLERANCE, t);
+        model_repr(left[0], r0); model_repr(left[1], r1); model_repr(left[2], r2); model_repr(TRIM_TOLERANCE, t);
         snprintf(reason, PLANT_REASON, "no trim at Mach %s, %s ft: Newton's method left the residual [%s, %s, %s] "
                  "(|V'|, |gamma'|, |q'| must be <= %s)", a, b, r0, r1, r2, t);
         return -1;
@@ -235,24 +216,24 @@ int plant_check_envelope(const plant_simulation *sim, const double x[7], char re
     int k;
     for (k = 0; k < 7; k++) {
         if (!isfinite(x[k])) {
-            plant_repr(x[k], v);
+            model_repr(x[k], v);
             snprintf(reason, PLANT_REASON, "state %s = %s is not finite", STATE_NAMES[k], v);
             return -1;
         }
     }
     if (x[0] <= 0.0) {
-        plant_repr(x[0], v);
+        model_repr(x[0], v);
         snprintf(reason, PLANT_REASON, "V = %s ft/s must be > 0", v);
         return -1;
     }
     if (x[2] < 0.0) {
-        plant_repr(x[2], v);
+        model_repr(x[2], v);
         snprintf(reason, PLANT_REASON, "h = %s ft is below ground (h >= 0)", v);
         return -1;
     }
     if (fabs(x[3]) > sim->config.alpha_limit) {
-        plant_repr(x[3], v);
-        plant_repr(sim->config.alpha_limit, limit);
+        model_repr(x[3], v);
+        model_repr(sim->config.alpha_limit, limit);
         snprintf(reason, PLANT_REASON, "alpha = %s rad is beyond the limit |alpha| <= %s rad", v, limit);
         return -1;
     }
@@ -273,17 +254,17 @@ int plant_start(const plant_configuration *c, plant_trim_point *point, plant_sim
     if (check_vehicle(&c->vehicle, reason) || trim(c, point, reason) || check_actuators(&c->actuators, reason))
         return -1;
     if (!(c->actuators.throttle_min <= point->inputs[0] && point->inputs[0] <= c->actuators.throttle_max)) {
-        plant_repr(point->inputs[0], t);
-        plant_repr(c->actuators.throttle_min, a);
-        plant_repr(c->actuators.throttle_max, b);
+        model_repr(point->inputs[0], t);
+        model_repr(c->actuators.throttle_min, a);
+        model_repr(c->actuators.throttle_max, b);
         snprintf(reason, PLANT_REASON, "the trim's throttle command %s is outside [throttle_min, throttle_max] = "
                  "[%s, %s]", t, a, b);
         return -1;
     }
     if (check_sensors(&c->sensors, reason)) return -1;
     if (!(fabs(point->inputs[1]) <= c->actuators.elevator_limit)) {
-        plant_repr(point->inputs[1], t);
-        plant_repr(c->actuators.elevator_limit, a);
+        model_repr(point->inputs[1], t);
+        model_repr(c->actuators.elevator_limit, a);
         snprintf(reason, PLANT_REASON, "initial elevator deflection %s rad is beyond elevator_limit = %s rad", t, a);
         return -1;
     }
@@ -291,7 +272,7 @@ int plant_start(const plant_configuration *c, plant_trim_point *point, plant_sim
     numeric[1] = c->max_substep;
     for (k = 0; k < 2; k++) {
         if (!(isfinite(numeric[k]) && numeric[k] > 0)) {
-            plant_repr(numeric[k], t);
+            model_repr(numeric[k], t);
             snprintf(reason, PLANT_REASON, "%s = %s must be finite and > 0", numerics[k], t);
             return -1;
         }
@@ -338,14 +319,14 @@ int plant_step(plant_simulation *sim, double beta_c, double delta_e, double dt, 
     long substeps, k;
     char text[32];
     if (!(isfinite(dt) && dt > 0)) {
-        plant_repr(dt, text);
+        model_repr(dt, text);
         snprintf(reason, PLANT_REASON, "step size = %s s must be finite and > 0", text);
         return -1;
     }
     if (dt > PLANT_MAX_SUBSTEPS * sim->config.max_substep) {
         char limit[32];
-        plant_repr(dt, text);
-        plant_repr(sim->config.max_substep, limit);
+        model_repr(dt, text);
+        model_repr(sim->config.max_substep, limit);
         snprintf(reason, PLANT_REASON, "step size = %s s needs more than 1e+09 substeps of max_substep = %s s", text,
                  limit);
         return -1;

@@ -1,6 +1,6 @@
 /* The native plant's core: the C counterpart of fmu_plant.configuration, trim, simulation and actuators.
  *
- * No FMI here (plant_fmi2.c is the wrapper). The equations are the generated ones
+ * No FMI here (plant_fmi2.c puts it on the FMI layer of fmu_native/). The equations are the generated ones
  * (plant_equations_generated.c, from the sympy derivation of fmu_plant.dynamics.rates);
  * this file only checks parameters, trims, steps RK4 and checks the envelope, in the same
  * order and with the same messages as the Python core, so that the two plants agree to
@@ -50,10 +50,6 @@ typedef struct {
 #define PLANT_REASON 512
 /* most substeps one communication step may take (as fmu_plant.simulation.MAX_SUBSTEPS): a longer step is refused */
 #define PLANT_MAX_SUBSTEPS 1e9
-
-/* Python's repr of a double (the shortest string that reads back to it), so messages quote values as the
- * Python plant does; buffer of at least 32 characters */
-void plant_repr(double value, char *buffer);
 
 /* The trim and the simulation at trim + offset (PlantConfiguration.start); 0, or -1 with the reason. */
 int plant_start(const plant_configuration *config, plant_trim_point *point, plant_simulation *sim,

@@ -27,10 +27,9 @@ from hypersonic_cosim.fmu_plant.aerodynamics import COEFFICIENT_SETS
 from hypersonic_cosim.fmu_plant.atmosphere import speed_of_sound
 from hypersonic_cosim.fmu_plant.dynamics import INPUT_NAMES, STATE_NAMES
 
-from ..registry import package
 from .derive import PARAMETER_NAMES, derive
+from .native_interface import SOURCES
 
-SOURCES = package("fmu_plant_native").folder() / "sources"
 GENERATED_C = SOURCES / "plant_equations_generated.c"
 GENERATED_H = SOURCES / "plant_equations_generated.h"
 
