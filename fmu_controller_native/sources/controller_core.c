@@ -1,0 +1,931 @@
+/* The adaptive sliding controller's core in C99: see controller_core.h. Each function names the Python
+ * function it follows; the order of the floating-point operations is the Python's (compile with
+ * -ffp-contract=off: a fused multiply-add would round differently). */
+#include "controller_core.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PI 3.141592653589793  /* math.pi */
+/* A double's partials in Shewchuk's sum never exceed this many: they do not overlap, and the exponent range
+ * (2098 bits) holds at most 40 non-overlapping 53-bit mantissas */
+#define PARTIALS 48
+/* A grid of more Gaussians than this is refused (the Python's limit is memory) */
+#define MAX_GAUSSIANS 1000000L
+#define MAX_ORDER 4
+
+/* Levant's lambda_0 ... lambda_n per order n (fmu_controller/differentiator.py, GAINS) */
+static const double GAINS[MAX_ORDER + 1][MAX_ORDER + 1] = {
+    {0.0}, {1.1, 1.5}, {1.1, 2.12, 2.0}, {1.1, 3.06, 4.16, 3.0}, {1.1, 4.57, 9.30, 10.03, 5.0}};
+
+/* -- math.fsum ------------------------------------------------------------------------------------------ */
+typedef struct {
+    double p[PARTIALS];
+    int n;
+    double special, inf_sum;
+} fsum_acc;
+
+static void fsum_start(fsum_acc *a) {
+    a->n = 0;
+    a->special = 0.0;
+    a->inf_sum = 0.0;
+}
+
+static void fsum_add(fsum_acc *a, double x) {
+    double xsave = x;
+    int i = 0, j;
+    for (j = 0; j < a->n; j++) {
+        double y = a->p[j], hi, lo;
+        if (fabs(x) < fabs(y)) {
+            double t = x;
+            x = y;
+            y = t;
+        }
+        hi = x + y;
+        lo = y - (hi - x);
+        if (lo != 0.0) a->p[i++] = lo;
+        x = hi;
+    }
+    a->n = i;
+    if (x != 0.0) {
+        if (!isfinite(x)) {
+            /* an infinite or NaN term, or an overflow (where CPython raises OverflowError) */
+            if (isinf(xsave)) a->inf_sum += xsave;
+            a->special += isfinite(xsave) ? x : xsave;
+            a->n = 0;
+        } else if (a->n < PARTIALS) {
+            a->p[a->n++] = x;
+        }
+    }
+}
+
+static double fsum_result(fsum_acc *a) {
+    double hi = 0.0, lo = 0.0;
+    int n = a->n;
+    if (a->special != 0.0 || isnan(a->special)) return isnan(a->inf_sum) ? NAN : a->special;
+    if (n > 0) {
+        hi = a->p[--n];
+        /* sum from the top while exact; then make the half-even rounding work across the partials left */
+        while (n > 0) {
+            double x = hi, y = a->p[--n];
+            hi = x + y;
+            lo = y - (hi - x);
+            if (lo != 0.0) break;
+        }
+        if (n > 0 && ((lo < 0.0 && a->p[n - 1] < 0.0) || (lo > 0.0 && a->p[n - 1] > 0.0))) {
+            double y = lo * 2.0, x = hi + y;
+            if (y == x - hi) hi = x;
+        }
+    }
+    return hi;
+}
+
+double ctrl_fsum(const double *x, size_t n) {
+    fsum_acc a;
+    size_t k;
+    fsum_start(&a);
+    for (k = 0; k < n; k++) fsum_add(&a, x[k]);
+    return fsum_result(&a);
+}
+
+/* reductions.dot: fsum of the rounded products */
+static double dot(const double *a, const double *b, int n) {
+    fsum_acc acc;
+    int k;
+    fsum_start(&acc);
+    for (k = 0; k < n; k++) fsum_add(&acc, a[k] * b[k]);
+    return fsum_result(&acc);
+}
+
+static double norm(const double *a, int n) { return sqrt(dot(a, a, n)); }
+
+/* -- the core's data ------------------------------------------------------------------------------------ */
+typedef struct {
+    int size;            /* N */
+    double *centres;     /* N x dimension, itertools.product order (the last dimension fastest) */
+    double gain;         /* pi sigma^2 */
+} basis;
+
+typedef struct {
+    int order;           /* n; 0: none (r = 1 without extra order: y alone) */
+    double lipschitz;
+    int started;         /* 0: z not yet set (Python's z = None) */
+    double z[MAX_ORDER + 1];
+    double next[MAX_ORDER + 1];
+} differentiator;
+
+struct ctrl_core {
+    /* design */
+    int m, dim, sum_r, integrating, has_range, has_rate;
+    int *r, *f_nodes, *mu_nodes, *centre_at_start;
+    double *lambda, *k_f, *k_I, *lipschitz, *cmin, *cmax, *crate, *nominal_centre, *scale, *weights;
+    int *weight_at;      /* per output, where its surface weights start in weights (r_i each) */
+    int *measured_at;    /* per output, where its measurements start in the flat input (and in errors) */
+    int *reference_at;
+    double k_pd, sigma_v, sigma_f, sigma_mu, delta_mu, Delta, b, Phi, k_mu, mu_initial, max_step;
+    int measurement;
+    basis f, mu;
+    /* state */
+    double *centre, *theta_f, *theta_mu, *previous, *integral, last_step;
+    int *previous_known, has_previous, hysteresis;
+    differentiator *diff;
+    /* the input terms: errors (sum r), S, S_e, v, samples (m), g_f (N_f), g_mu (N_mu); law terms lS, lS_e, lv */
+    double *errors, *S, *S_e, *v, *samples, *g_f, *g_mu, *lS, *lS_e, *lv, *z, *d, *measured;
+    double S_norm, v_norm, lS_norm, lv_norm;
+    int terms_valid;
+    /* the signals of the last law */
+    double *u, *u_law, *f_a, *work, *drift, mu_a, mu_c, u_bar, rho;
+    int sign, limited, signals_valid;
+    char message[CTRL_MESSAGE_SIZE];
+};
+
+/* -- Python's repr, for the messages ---------------------------------------------------------------------- */
+typedef struct {
+    char *text;
+    size_t size, used;
+} writer;
+
+static void put(writer *w, const char *format, ...) {
+    va_list args;
+    int n;
+    if (w->used >= w->size) return;
+    va_start(args, format);
+    n = vsnprintf(w->text + w->used, w->size - w->used, format, args);
+    va_end(args);
+    if (n > 0) w->used += (size_t)n < w->size - w->used ? (size_t)n : w->size - w->used - 1;
+}
+
+/* repr(float): the shortest digits that read back to x, laid out as CPython does ('r' format) */
+static void put_real(writer *w, double x) {
+    char buffer[40], digits[24];
+    int precision, exponent, count = 0, k;
+    const char *c;
+    if (isnan(x)) {
+        put(w, "nan");
+        return;
+    }
+    if (isinf(x)) {
+        put(w, x > 0 ? "inf" : "-inf");
+        return;
+    }
+    for (precision = 1; precision <= 17; precision++) {
+        snprintf(buffer, sizeof buffer, "%.*e", precision - 1, x);
+        if (strtod(buffer, NULL) == x) break;
+    }
+    for (c = buffer; *c && *c != 'e'; c++)
+        if (*c >= '0' && *c <= '9') digits[count++] = *c;
+    digits[count] = '\0';
+    exponent = atoi(c + 1);
+    if (exponent < -4 || exponent >= 16) {
+        put(w, "%s", buffer);  /* d[.ddd]e+XX, as CPython's */
+        return;
+    }
+    if (x < 0 || (x == 0 && signbit(x))) put(w, "-");
+    if (exponent < 0) {
+        put(w, "0.");
+        for (k = 0; k < -exponent - 1; k++) put(w, "0");
+        put(w, "%s", digits);
+        return;
+    }
+    for (k = 0; k <= exponent; k++) put(w, "%c", k < count ? digits[k] : '0');
+    put(w, ".");
+    if (count > exponent + 1)
+        put(w, "%s", digits + exponent + 1);
+    else
+        put(w, "0");
+}
+
+/* repr(tuple): (a, b) or (a,) */
+static void put_reals(writer *w, const double *x, int n) {
+    int k;
+    put(w, "(");
+    for (k = 0; k < n; k++) {
+        if (k) put(w, ", ");
+        put_real(w, x[k]);
+    }
+    put(w, n == 1 ? ",)" : ")");
+}
+
+static void put_integers(writer *w, const int *x, int n) {
+    int k;
+    put(w, "(");
+    for (k = 0; k < n; k++) put(w, k ? ", %d" : "%d", x[k]);
+    put(w, n == 1 ? ",)" : ")");
+}
+
+/* -- ControllerParameters.check ------------------------------------------------------------------------- */
+static int all_finite(const double *x, int n) {
+    int k;
+    for (k = 0; x && k < n; k++)
+        if (!isfinite(x[k])) return 0;
+    return 1;
+}
+
+int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
+    static const char *const positive[] = {"k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width"};
+    static const char *const non_negative[] = {"sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu"};
+    const double positive_values[] = {p->k_pd, p->b, p->Delta, p->Phi, p->k_mu, p->f_width, p->mu_width};
+    const double non_negative_values[] = {p->sigma_v, p->sigma_f, p->sigma_mu, p->delta_mu, p->eps_mu};
+    /* the fields of real values in the record's order, for the first check (a non-finite value) */
+    const struct { const char *name; const double *values; int count; } reals[] = {
+        {"bandwidths", p->bandwidths, p->outputs}, {"k_pd", &p->k_pd, 0}, {"sigma_v", &p->sigma_v, 0},
+        {"sigma_f", &p->sigma_f, 0}, {"sigma_mu", &p->sigma_mu, 0}, {"delta_mu", &p->delta_mu, 0},
+        {"Delta", &p->Delta, 0}, {"b", &p->b, 0}, {"eps_mu", &p->eps_mu, 0}, {"Phi", &p->Phi, 0},
+        {"k_f", p->k_f, p->outputs}, {"k_mu", &p->k_mu, 0}, {"mu_initial", &p->mu_initial, 0},
+        {"f_width", &p->f_width, 0}, {"mu_width", &p->mu_width, 0},
+        {"network_centre", p->network_centre, p->dimension}, {"network_scale", p->network_scale, p->dimension},
+        {"command_min", p->command_min, p->outputs}, {"command_max", p->command_max, p->outputs},
+        {"command_rate", p->command_rate, p->outputs}, {"first_step", &p->first_step, 0},
+        {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"lipschitz", p->lipschitz, p->outputs}};
+    writer w;
+    int m = p->outputs, k, j, top;
+    double bound;
+    w.text = message;
+    w.size = size;
+    w.used = 0;
+    if (size) message[0] = '\0';
+#define REFUSE(...) do { put(&w, __VA_ARGS__); return 1; } while (0)
+    if (m < 1 || p->dimension < 1 || !p->relative_degrees || !p->bandwidths || !p->k_f || !p->f_nodes
+        || !p->mu_nodes || !p->network_centre || !p->network_scale)
+        REFUSE("the parameters need m >= 1 outputs, >= 1 network inputs and every array of their sizes");
+    for (k = 0; k < (int)(sizeof reals / sizeof reals[0]); k++) {
+        int count = reals[k].count ? reals[k].count : 1;
+        if (reals[k].values && !all_finite(reals[k].values, count)) {
+            put(&w, "%s = ", reals[k].name);
+            if (reals[k].count)
+                put_reals(&w, reals[k].values, count);
+            else
+                put_real(&w, reals[k].values[0]);
+            REFUSE(" is not finite");
+        }
+    }
+    for (k = 0; k < 7; k++)
+        if (!(positive_values[k] > 0)) {
+            put(&w, "%s = ", positive[k]);
+            put_real(&w, positive_values[k]);
+            REFUSE(" must be > 0");
+        }
+    for (k = 0; k < 5; k++)
+        if (!(non_negative_values[k] >= 0)) {
+            put(&w, "%s = ", non_negative[k]);
+            put_real(&w, non_negative_values[k]);
+            REFUSE(" must be >= 0");
+        }
+    for (k = 0; k < m; k++)
+        if (p->relative_degrees[k] < 1) {
+            put(&w, "relative_degrees = ");
+            put_integers(&w, p->relative_degrees, m);
+            REFUSE(" must be integers >= 1");
+        }
+    for (j = 0; j < 2; j++) {
+        const double *values = j ? p->k_f : p->bandwidths;
+        for (k = 0; k < m; k++)
+            if (!(values[k] > 0)) {
+                put(&w, "%s = ", j ? "k_f" : "bandwidths");
+                put_reals(&w, values, m);
+                REFUSE(" must hold %d values > 0", m);
+            }
+    }
+    for (k = 0; p->k_I && k < m; k++)
+        if (!(p->k_I[k] >= 0)) {
+            put(&w, "k_I = ");
+            put_reals(&w, p->k_I, m);
+            REFUSE(" must hold %d values >= 0", m);
+        }
+    for (j = 0; j < 2; j++) {
+        const int *nodes = j ? p->mu_nodes : p->f_nodes;
+        for (k = 0; k < p->dimension; k++)
+            if (nodes[k] < 1) {
+                put(&w, "%s = ", j ? "mu_nodes" : "f_nodes");
+                put_integers(&w, nodes, p->dimension);
+                REFUSE(" must be integers >= 1");
+            }
+    }
+    if (!p->command_min != !p->command_max)
+        REFUSE("command_min and command_max must be given together (or neither: no range)");
+    for (k = 0; p->command_min && k < m; k++)
+        if (!(p->command_min[k] < p->command_max[k])) {
+            put(&w, "command_min = ");
+            put_reals(&w, p->command_min, m);
+            put(&w, " must be below command_max = ");
+            put_reals(&w, p->command_max, m);
+            return 1;
+        }
+    for (k = 0; p->command_rate && k < m; k++)
+        if (!(p->command_rate[k] >= 0)) {
+            put(&w, "command_rate = ");
+            put_reals(&w, p->command_rate, m);
+            REFUSE(" must be >= 0 (0: no rate limit)");
+        }
+    for (j = 0; j < 2; j++) {
+        double step = j ? p->max_step : p->first_step;
+        if (!(step > 0)) {
+            put(&w, "%s = ", j ? "max_step" : "first_step");
+            put_real(&w, step);
+            REFUSE(" s must be > 0");
+        }
+    }
+    for (k = 0; p->centre_at_start && k < p->dimension; k++)
+        if (p->centre_at_start[k] != 0 && p->centre_at_start[k] != 1) {
+            put(&w, "centre_at_start = ");
+            put_integers(&w, p->centre_at_start, p->dimension);
+            REFUSE(" must hold %d values 0 or 1", p->dimension);
+        }
+    if (p->differentiator_extra_order != 0 && p->differentiator_extra_order != 1)
+        REFUSE("differentiator_extra_order = %d must be 0 or 1", p->differentiator_extra_order);
+    if (p->measurement != 0 && p->measurement != 1)
+        REFUSE("measurement = %d must be 0 (derivatives supplied) or 1 (outputs only)", p->measurement);
+    if (p->measurement == 1) {
+        for (k = 0; k < m; k++)
+            if (!p->lipschitz || !(p->lipschitz[k] > 0)) {
+                put(&w, "lipschitz = ");
+                if (p->lipschitz)
+                    put_reals(&w, p->lipschitz, m);
+                else
+                    put(&w, "()");
+                REFUSE(" must hold %d values > 0 with measurement = 1", m);
+            }
+        for (top = 0, k = 0; k < m; k++)
+            if (p->relative_degrees[k] - 1 + p->differentiator_extra_order > top)
+                top = p->relative_degrees[k] - 1 + p->differentiator_extra_order;
+        if (top > MAX_ORDER) {
+            put(&w, "relative_degrees = ");
+            put_integers(&w, p->relative_degrees, m);
+            REFUSE(": measurement = 1 needs a differentiator of order %d, at most %d", top, MAX_ORDER);
+        }
+    }
+    for (k = 0; k < p->dimension; k++)
+        if (!(p->network_scale[k] > 0)) {
+            put(&w, "network_scale = ");
+            put_reals(&w, p->network_scale, p->dimension);
+            REFUSE(" must be > 0");
+        }
+    if (p->hysteresis_initial != 1 && p->hysteresis_initial != -1)
+        REFUSE("hysteresis_initial = %d must be +1 or -1", p->hysteresis_initial);
+    bound = 2 * (p->delta_mu + p->eps_mu) + p->Delta;
+    if (!(p->b > bound)) {
+        put(&w, "b = ");
+        put_real(&w, p->b);
+        REFUSE(" must exceed 2 (delta_mu + eps_mu) + Delta = %.6g", bound);
+    }
+#undef REFUSE
+    return 0;
+}
+
+/* -- creation ------------------------------------------------------------------------------------------- */
+static long grid_size(const int *nodes, int dimension) {
+    long size = 1;
+    int k;
+    for (k = 0; k < dimension && size <= MAX_GAUSSIANS; k++) size *= nodes[k];
+    return size;
+}
+
+/* GaussianBasis.__init__: the centres on the grid of np.linspace(-1, 1, n) per dimension (0 for one node) */
+static int basis_make(basis *g, const int *nodes, int dimension, double width) {
+    int j, k;
+    g->size = (int)grid_size(nodes, dimension);
+    g->gain = PI * pow(width, 2.0);
+    g->centres = malloc(sizeof(double) * (size_t)g->size * (size_t)dimension);
+    if (!g->centres) return 1;
+    for (j = 0; j < g->size; j++) {
+        int rest = j;
+        for (k = dimension - 1; k >= 0; k--) {
+            int n = nodes[k], at = rest % n;
+            double step = 2.0 / (double)(n - 1);
+            rest /= n;
+            /* linspace: k step + start, its last point the stop itself */
+            g->centres[(size_t)j * (size_t)dimension + (size_t)k] =
+                n == 1 ? 0.0 : at == n - 1 ? 1.0 : (double)at * step + -1.0;
+        }
+    }
+    return 0;
+}
+
+static double *reals(size_t n) { return calloc(n ? n : 1, sizeof(double)); }
+static int *integers(size_t n) { return calloc(n ? n : 1, sizeof(int)); }
+
+static void copy_reals(double *to, const double *from, int n, double otherwise) {
+    int k;
+    for (k = 0; k < n; k++) to[k] = from ? from[k] : otherwise;
+}
+
+void ctrl_free(ctrl_core *c) {
+    if (!c) return;
+    free(c->r); free(c->f_nodes); free(c->mu_nodes); free(c->centre_at_start);
+    free(c->lambda); free(c->k_f); free(c->k_I); free(c->lipschitz); free(c->cmin); free(c->cmax);
+    free(c->crate); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
+    free(c->measured_at); free(c->reference_at); free(c->f.centres); free(c->mu.centres);
+    free(c->centre); free(c->theta_f); free(c->theta_mu); free(c->previous); free(c->integral);
+    free(c->previous_known); free(c->diff);
+    free(c->errors); free(c->S); free(c->S_e); free(c->v); free(c->samples); free(c->g_f); free(c->g_mu);
+    free(c->lS); free(c->lS_e); free(c->lv); free(c->z); free(c->d); free(c->measured);
+    free(c->u); free(c->u_law); free(c->f_a); free(c->work); free(c->drift);
+    free(c);
+}
+
+/* surfaces.surface_weights: C(r-1, k) lambda^k, k = 0..r-1 */
+static void surface_weights(double *w, int r, double lam) {
+    int k;
+    double comb = 1.0;  /* C(r-1, k), exact in a double for any r a controller has */
+    for (k = 0; k < r; k++) {
+        w[k] = comb * pow(lam, (double)k);
+        comb = comb * (double)(r - 1 - k) / (double)(k + 1);
+    }
+}
+
+ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
+    ctrl_core *c;
+    int m = p->outputs, dim, k, sum_w = 0, sum_ref = 0, f_size, mu_size, work;
+    if (ctrl_check(p, message, size)) return NULL;
+    dim = p->dimension;
+    if (grid_size(p->f_nodes, dim) > MAX_GAUSSIANS || grid_size(p->mu_nodes, dim) > MAX_GAUSSIANS) {
+        if (size) snprintf(message, size, "the networks' grids (f_nodes, mu_nodes) exceed %ld Gaussians",
+                           MAX_GAUSSIANS);
+        return NULL;
+    }
+    c = calloc(1, sizeof *c);
+    if (!c) goto out_of_memory;
+    c->m = m;
+    c->dim = dim;
+    c->r = integers((size_t)m);
+    c->f_nodes = integers((size_t)dim);
+    c->mu_nodes = integers((size_t)dim);
+    c->centre_at_start = integers((size_t)dim);
+    c->weight_at = integers((size_t)m);
+    c->measured_at = integers((size_t)m);
+    c->reference_at = integers((size_t)m);
+    if (!c->r || !c->f_nodes || !c->mu_nodes || !c->centre_at_start || !c->weight_at || !c->measured_at
+        || !c->reference_at)
+        goto out_of_memory;
+    for (k = 0; k < m; k++) {
+        c->r[k] = p->relative_degrees[k];
+        c->weight_at[k] = c->measured_at[k] = sum_w;
+        c->reference_at[k] = sum_ref;
+        sum_w += c->r[k];
+        sum_ref += c->r[k] + 1;
+    }
+    c->sum_r = sum_w;
+    for (k = 0; k < dim; k++) {
+        c->f_nodes[k] = p->f_nodes[k];
+        c->mu_nodes[k] = p->mu_nodes[k];
+        c->centre_at_start[k] = p->centre_at_start ? p->centre_at_start[k] : 0;
+    }
+    c->lambda = reals((size_t)m);
+    c->k_f = reals((size_t)m);
+    c->k_I = reals((size_t)m);
+    c->lipschitz = reals((size_t)m);
+    c->cmin = reals((size_t)m);
+    c->cmax = reals((size_t)m);
+    c->crate = reals((size_t)m);
+    c->nominal_centre = reals((size_t)dim);
+    c->scale = reals((size_t)dim);
+    c->weights = reals((size_t)sum_w);
+    if (!c->lambda || !c->k_f || !c->k_I || !c->lipschitz || !c->cmin || !c->cmax || !c->crate
+        || !c->nominal_centre || !c->scale || !c->weights)
+        goto out_of_memory;
+    copy_reals(c->lambda, p->bandwidths, m, 0.0);
+    copy_reals(c->k_f, p->k_f, m, 0.0);
+    copy_reals(c->k_I, p->k_I, m, 0.0);
+    copy_reals(c->lipschitz, p->lipschitz, m, 0.0);
+    copy_reals(c->cmin, p->command_min, m, 0.0);
+    copy_reals(c->cmax, p->command_max, m, 0.0);
+    copy_reals(c->crate, p->command_rate, m, 0.0);
+    copy_reals(c->nominal_centre, p->network_centre, dim, 0.0);
+    copy_reals(c->scale, p->network_scale, dim, 0.0);
+    for (k = 0; k < m; k++) surface_weights(c->weights + c->weight_at[k], c->r[k], c->lambda[k]);
+    c->integrating = 0;
+    for (k = 0; k < m; k++)
+        if (c->k_I[k] != 0.0) c->integrating = 1;  /* any(k_I) */
+    c->has_range = p->command_min != NULL;
+    c->has_rate = p->command_rate != NULL;
+    c->k_pd = p->k_pd;
+    c->sigma_v = p->sigma_v;
+    c->sigma_f = p->sigma_f;
+    c->sigma_mu = p->sigma_mu;
+    c->delta_mu = p->delta_mu;
+    c->Delta = p->Delta;
+    c->b = p->b;
+    c->Phi = p->Phi;
+    c->k_mu = p->k_mu;
+    c->mu_initial = p->mu_initial;
+    c->max_step = p->max_step;
+    c->measurement = p->measurement;
+    if (basis_make(&c->f, c->f_nodes, dim, p->f_width) || basis_make(&c->mu, c->mu_nodes, dim, p->mu_width))
+        goto out_of_memory;
+    f_size = c->f.size;
+    mu_size = c->mu.size;
+    /* work: the reversed errors of one output (r_i), or the drift and an estimate f^a (2 m) */
+    for (work = 2 * m, k = 0; k < m; k++)
+        if (c->r[k] > work) work = c->r[k];
+    c->centre = reals((size_t)dim);
+    c->theta_f = reals((size_t)m * (size_t)f_size);
+    c->theta_mu = reals((size_t)mu_size);
+    c->previous = reals((size_t)m);
+    c->previous_known = integers((size_t)m);
+    c->integral = reals((size_t)m);
+    c->diff = calloc((size_t)m, sizeof(differentiator));
+    c->errors = reals((size_t)sum_w);
+    c->measured = reals((size_t)sum_w);
+    c->S = reals((size_t)m);
+    c->S_e = reals((size_t)m);
+    c->v = reals((size_t)m);
+    c->samples = reals((size_t)m);
+    c->lS = reals((size_t)m);
+    c->lS_e = reals((size_t)m);
+    c->lv = reals((size_t)m);
+    c->g_f = reals((size_t)f_size);
+    c->g_mu = reals((size_t)mu_size);
+    c->z = reals((size_t)dim);
+    c->d = reals((size_t)dim);
+    c->u = reals((size_t)m);
+    c->u_law = reals((size_t)m);
+    c->f_a = reals((size_t)m);
+    c->work = reals((size_t)work);
+    c->drift = reals(2 * (size_t)m);
+    if (!c->centre || !c->theta_f || !c->theta_mu || !c->previous || !c->previous_known || !c->integral
+        || !c->diff || !c->errors || !c->measured || !c->S || !c->S_e || !c->v || !c->samples || !c->lS
+        || !c->lS_e || !c->lv || !c->g_f || !c->g_mu || !c->z || !c->d || !c->u || !c->u_law || !c->f_a
+        || !c->work || !c->drift)
+        goto out_of_memory;
+    copy_reals(c->centre, p->network_centre, dim, 0.0);
+    c->hysteresis = p->hysteresis_initial;
+    c->has_previous = 0;
+    c->last_step = p->first_step;
+    if (p->measurement)
+        for (k = 0; k < m; k++) {
+            c->diff[k].order = c->r[k] - 1 + p->differentiator_extra_order;
+            c->diff[k].lipschitz = c->lipschitz[k];
+        }
+    if (size) message[0] = '\0';
+    return c;
+out_of_memory:
+    ctrl_free(c);
+    if (size) snprintf(message, size, "out of memory for the controller's core");
+    return NULL;
+}
+
+const char *ctrl_message(const ctrl_core *c) { return c->message; }
+int ctrl_outputs_count(const ctrl_core *c) { return c->m; }
+int ctrl_network_inputs(const ctrl_core *c) { return c->dim; }
+int ctrl_f_size(const ctrl_core *c) { return c->f.size; }
+int ctrl_mu_size(const ctrl_core *c) { return c->mu.size; }
+int ctrl_output_count(const ctrl_core *c) { return 5 * c->m + 7; }
+
+/* -- inputs --------------------------------------------------------------------------------------------- */
+/* controller._check_finite: 0, or 1 with "input NAME[k] = VALUE is not finite" */
+static int check_finite(ctrl_core *c, const char *name, int channel, const double *values, int n) {
+    int k;
+    for (k = 0; k < n; k++)
+        if (!isfinite(values[k])) {
+            writer w;
+            w.text = c->message;
+            w.size = sizeof c->message;
+            w.used = 0;
+            put(&w, "input %s", name);
+            if (channel >= 0) put(&w, "%d", channel + 1);
+            put(&w, "[%d] = ", k);
+            put_real(&w, values[k]);
+            put(&w, " is not finite");
+            return 1;
+        }
+    return 0;
+}
+
+int ctrl_start_at(ctrl_core *c, const double *network, const double *positions, const int *known) {
+    int k;
+    if (check_finite(c, "network_input", -1, network, c->dim)) return 1;
+    for (k = 0; k < c->dim; k++) c->centre[k] = c->centre_at_start[k] ? network[k] : c->nominal_centre[k];
+    if (positions) {
+        c->has_previous = 1;
+        for (k = 0; k < c->m; k++) {
+            c->previous_known[k] = known ? known[k] != 0 : 1;
+            c->previous[k] = c->previous_known[k] ? positions[k] : 0.0;
+        }
+    }
+    return 0;
+}
+
+/* GaussianBasis.at_normalised: exp(-gain fsum((xi_j - z)^2)) */
+static void basis_at(const basis *g, const double *z, int dim, double *out, double *d) {
+    int j, k;
+    for (j = 0; j < g->size; j++) {
+        const double *centre = g->centres + (size_t)j * (size_t)dim;
+        for (k = 0; k < dim; k++) d[k] = centre[k] - z[k];
+        out[j] = exp(-g->gain * dot(d, d, dim));
+    }
+}
+
+/* switching.sliding_direction: S / size, 0 at S = 0 */
+static void sliding_direction(const double *S, double size, double *S_e, int m) {
+    int k;
+    for (k = 0; k < m; k++) S_e[k] = size > 0.0 ? S[k] / size : 0.0;
+}
+
+int ctrl_input_terms(ctrl_core *c, const double *measured, const double *references, const double *network) {
+    int i, k, m = c->m;
+    const double *outputs = measured;
+    if (c->measurement) {
+        /* measured_derivatives: y, then the differentiator's estimates (0 before its first sample) */
+        for (i = 0; i < m; i++)
+            if (check_finite(c, "y", i, measured + c->measured_at[i], 1)) return 1;
+        for (i = 0; i < m; i++) {
+            double *y = c->measured + c->measured_at[i];
+            const differentiator *d = &c->diff[i];
+            y[0] = measured[c->measured_at[i]];
+            for (k = 1; k < c->r[i]; k++) y[k] = d->order > 0 && d->started ? d->z[k] : 0.0;
+        }
+        outputs = c->measured;
+    }
+    for (i = 0; i < m; i++) {
+        if (check_finite(c, "y", i, outputs + c->measured_at[i], c->r[i])) return 1;
+        if (check_finite(c, "y_d", i, references + c->reference_at[i], c->r[i] + 1)) return 1;
+    }
+    if (check_finite(c, "network_input", -1, network, c->dim)) return 1;
+    for (i = 0; i < m; i++) {
+        int r = c->r[i];
+        const double *y = outputs + c->measured_at[i], *yd = references + c->reference_at[i];
+        const double *w = c->weights + c->weight_at[i];
+        double *e = c->errors + c->measured_at[i], *reversed = c->work;
+        for (k = 0; k < r; k++) e[k] = y[k] - yd[k];
+        /* S = dot(weights, errors[::-1]); v = -y_d^(r) + dot(weights[1:], errors[:0:-1]) */
+        for (k = 0; k < r; k++) reversed[k] = e[r - 1 - k];
+        c->S[i] = dot(w, reversed, r);
+        c->v[i] = -yd[r] + dot(w + 1, reversed, r - 1);
+    }
+    for (k = 0; k < c->dim; k++) c->z[k] = (network[k] - c->centre[k]) / c->scale[k];
+    c->S_norm = norm(c->S, m);
+    sliding_direction(c->S, c->S_norm, c->S_e, m);
+    c->v_norm = norm(c->v, m);
+    basis_at(&c->f, c->z, c->dim, c->g_f, c->d);
+    basis_at(&c->mu, c->z, c->dim, c->g_mu, c->d);
+    for (i = 0; i < m; i++) c->samples[i] = measured[c->measured_at[i]];
+    c->terms_valid = 1;
+    c->signals_valid = 0;
+    return 0;
+}
+
+/* -- the law -------------------------------------------------------------------------------------------- */
+/* switching.rho_switch */
+static double rho_switch(const ctrl_core *c, double mu_a) {
+    double ramp = (c->b - c->delta_mu - fabs(mu_a)) / c->Delta;
+    return ramp <= 0.0 ? 0.0 : ramp >= 1.0 ? 1.0 : ramp;
+}
+
+/* control_law.control_effort with compensated_gain, on the law's terms: u_bar; mu_c in *mu_c if not NULL */
+static double effort(const ctrl_core *c, const double *f_a, double mu_a, int sign, double *mu_c_out, double *drift) {
+    int k, m = c->m;
+    double mu_c = mu_a + c->delta_mu * (double)sign, numerator;
+    for (k = 0; k < m; k++) drift[k] = f_a[k] + c->lv[k];
+    numerator = dot(c->lS_e, drift, m) + c->k_pd * c->lS_norm + c->sigma_v * c->lv_norm + c->sigma_f * norm(f_a, m);
+    if (mu_c_out) *mu_c_out = mu_c;
+    return -numerator / mu_c;
+}
+
+/* controller.limited: the actuators' range, then the rate from the previous command */
+static void limited(const ctrl_core *c, const double *u_law, double *u) {
+    int j;
+    for (j = 0; j < c->m; j++) {
+        double value = u_law[j];
+        if (c->has_range) {
+            /* min(max_j, max(min_j, value)) with Python's min/max: the first argument unless the other wins */
+            value = value > c->cmin[j] ? value : c->cmin[j];
+            value = value < c->cmax[j] ? value : c->cmax[j];
+        }
+        if (c->has_rate && c->crate[j] > 0.0 && c->has_previous && c->previous_known[j]) {
+            double reach = c->crate[j] * c->last_step, low = c->previous[j] - reach, high = c->previous[j] + reach;
+            value = low > value ? low : value;   /* max(value, low) */
+            value = high < value ? high : value; /* min(., high) */
+        }
+        u[j] = value;
+    }
+}
+
+int ctrl_law(ctrl_core *c) {
+    int k, m = c->m;
+    double scale;
+    if (!c->terms_valid) {
+        snprintf(c->message, sizeof c->message, "the law needs the terms of valid inputs");
+        return 1;
+    }
+    /* _law_terms: sigma = S + k_I int S dt, v + k_I S with the integral option */
+    if (c->integrating) {
+        for (k = 0; k < m; k++) {
+            c->lS[k] = c->S[k] + c->k_I[k] * c->integral[k];
+            c->lv[k] = c->v[k] + c->k_I[k] * c->S[k];
+        }
+        c->lS_norm = norm(c->lS, m);
+        sliding_direction(c->lS, c->lS_norm, c->lS_e, m);
+        c->lv_norm = norm(c->lv, m);
+    } else {
+        memcpy(c->lS, c->S, sizeof(double) * (size_t)m);
+        memcpy(c->lS_e, c->S_e, sizeof(double) * (size_t)m);
+        memcpy(c->lv, c->v, sizeof(double) * (size_t)m);
+        c->lS_norm = c->S_norm;
+        c->lv_norm = c->v_norm;
+    }
+    /* _estimates: f^a = theta_f g_f (each row correctly rounded), mu^a = mu_initial + theta_mu . g_mu */
+    for (k = 0; k < m; k++) c->f_a[k] = dot(c->theta_f + (size_t)k * (size_t)c->f.size, c->g_f, c->f.size);
+    c->mu_a = c->mu_initial + dot(c->theta_mu, c->g_mu, c->mu.size);
+    /* HysteresisSign.peek */
+    c->sign = c->mu_a > c->delta_mu / 2 ? 1 : c->mu_a < -c->delta_mu / 2 ? -1 : c->hysteresis;
+    c->u_bar = effort(c, c->f_a, c->mu_a, c->sign, &c->mu_c, c->work);
+    c->rho = rho_switch(c, c->mu_a);
+    /* control: u = u_bar S_1, S_1 = S / max(||S||, Phi) */
+    scale = c->lS_norm > c->Phi ? c->lS_norm : c->Phi;
+    for (k = 0; k < m; k++) c->u_law[k] = c->u_bar * (c->lS[k] / scale);
+    limited(c, c->u_law, c->u);
+    c->limited = 0;
+    for (k = 0; k < m; k++)
+        if (c->u[k] != c->u_law[k]) c->limited = 1;
+    c->signals_valid = 1;
+    return 0;
+}
+
+int ctrl_evaluate(ctrl_core *c, const double *measured, const double *references, const double *network) {
+    return ctrl_input_terms(c, measured, references, network) || ctrl_law(c);
+}
+
+void ctrl_outputs(const ctrl_core *c, double *out) {
+    int k, m = c->m, at = 0;
+    for (k = 0; k < m; k++) out[at++] = c->u[k];
+    for (k = 0; k < m; k++) out[at++] = c->errors[c->measured_at[k]];
+    for (k = 0; k < m; k++) out[at++] = c->lS[k];
+    out[at++] = c->lS_norm;
+    for (k = 0; k < m; k++) out[at++] = c->lv[k];
+    for (k = 0; k < m; k++) out[at++] = c->f_a[k];
+    out[at++] = c->mu_a;
+    out[at++] = c->mu_c;
+    out[at++] = (double)c->sign;
+    out[at++] = c->rho;
+    out[at++] = c->u_bar;
+    out[at] = (double)c->limited;
+}
+
+/* -- adaptation ----------------------------------------------------------------------------------------- */
+/* differentiator.taylor_step, into d->next, then z = next */
+static void differentiator_step(differentiator *d, double sample, double tau) {
+    int n = d->order, i, j;
+    double powers[MAX_ORDER + 1], terms[MAX_ORDER + 1], error, factorial = 1.0;
+    const double *gains = GAINS[n];
+    if (!d->started) {  /* start(sample): a signal at rest */
+        d->z[0] = sample;
+        for (i = 1; i <= n; i++) d->z[i] = 0.0;
+        d->started = 1;
+    }
+    error = d->z[0] - sample;
+    for (j = 0; j <= n; j++) {
+        if (j) factorial *= (double)j;
+        powers[j] = pow(tau, (double)j) / factorial;
+    }
+    for (i = 0; i <= n; i++) {
+        double exponent = (double)(n - i) / (double)(n + 1), power, correction;
+        for (j = 1; j <= n - i; j++) terms[j - 1] = powers[j] * d->z[i + j];
+        /* signed_power(error, a) = copysign(|error|^a, error), 0 at 0; Python's x ** 0.0 is 1.0 */
+        power = error != 0.0 ? copysign(exponent == 0.0 ? 1.0 : pow(fabs(error), exponent), error) : 0.0;
+        correction = tau * gains[n - i] * pow(d->lipschitz, (double)(i + 1) / (double)(n + 1)) * power;
+        d->next[i] = d->z[i] - correction + ctrl_fsum(terms, (size_t)(n - i));
+    }
+    memcpy(d->z, d->next, sizeof(double) * (size_t)(n + 1));
+}
+
+/* adaptation.mu_weight_factor */
+static double mu_factor(const ctrl_core *c, double u_bar, double rho) {
+    return c->k_mu * c->lS_norm * (u_bar + rho * c->sigma_mu * fabs(u_bar));
+}
+
+/* the rate of s at time t into the step (controller.advance's rate) */
+static double rate(ctrl_core *c, double t, double s, const double *f_drift, double G_mu) {
+    int k, m = c->m;
+    double *f_a = c->work + m, mu_a = c->mu_a + s * G_mu, u_bar;
+    for (k = 0; k < m; k++) f_a[k] = c->f_a[k] + t * f_drift[k];
+    u_bar = effort(c, f_a, mu_a, c->sign, NULL, c->work);
+    return mu_factor(c, u_bar, rho_switch(c, mu_a));
+}
+
+int ctrl_advance(ctrl_core *c, double dt, int adapt) {
+    int i, j, m = c->m, f_size = c->f.size;
+    double G_f, G_mu, half, k1, k2, k3, k4, s, *f_drift;
+    if (!c->signals_valid) {
+        snprintf(c->message, sizeof c->message, "advance needs the law evaluated at the step's inputs");
+        return 1;
+    }
+    c->hysteresis = c->sign;
+    memcpy(c->previous, c->u, sizeof(double) * (size_t)m);
+    for (j = 0; j < m; j++) c->previous_known[j] = 1;
+    c->has_previous = 1;
+    c->last_step = dt;
+    for (i = 0; i < m; i++)
+        if (c->measurement && c->diff[i].order > 0) differentiator_step(&c->diff[i], c->samples[i], dt);
+    if (c->integrating && !c->limited)
+        for (i = 0; i < m; i++) c->integral[i] = c->integral[i] + dt * c->S[i];
+    c->signals_valid = 0;  /* the weights and memories changed: the outputs at the same inputs change */
+    if (c->lS_norm <= c->Phi || c->limited || !adapt) return 0;  /* dead zone, or limited: frozen */
+    G_f = dot(c->g_f, c->g_f, f_size);
+    G_mu = dot(c->g_mu, c->g_mu, c->mu.size);
+    f_drift = c->drift;  /* d f^a_i / dt, then the factors k_f,i S_i */
+    for (i = 0; i < m; i++) {
+        f_drift[m + i] = c->k_f[i] * c->lS[i];     /* f_weight_factor */
+        f_drift[i] = f_drift[m + i] * G_f;          /* d f^a_i / dt */
+    }
+    half = 0.5 * dt;
+    k1 = mu_factor(c, c->u_bar, c->rho);
+    k2 = rate(c, half, half * k1, f_drift, G_mu);
+    k3 = rate(c, half, half * k2, f_drift, G_mu);
+    k4 = rate(c, dt, dt * k3, f_drift, G_mu);
+    s = dt / 6.0 * (k1 + 2.0 * (k2 + k3) + k4);
+    for (i = 0; i < m; i++) {
+        double *row = c->theta_f + (size_t)i * (size_t)f_size, factor = f_drift[m + i];
+        for (j = 0; j < f_size; j++) row[j] = row[j] + dt * factor * c->g_f[j];
+    }
+    for (j = 0; j < c->mu.size; j++) c->theta_mu[j] = c->theta_mu[j] + s * c->g_mu[j];
+    return 0;
+}
+
+/* -- state ---------------------------------------------------------------------------------------------- */
+/* layout: theta_f (m N_f), theta_mu (N_mu), sgn_h, centre (dim), previous: set, then per command (known,
+ * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n */
+size_t ctrl_state_size(const ctrl_core *c) {
+    size_t size = (size_t)c->m * (size_t)c->f.size + (size_t)c->mu.size + 1 + (size_t)c->dim + 1
+                  + 2 * (size_t)c->m + 1 + (size_t)c->m;
+    int i;
+    for (i = 0; i < c->m; i++)
+        if (c->measurement && c->diff[i].order > 0) size += 1 + (size_t)c->diff[i].order + 1;
+    return size;
+}
+
+void ctrl_get_state(const ctrl_core *c, double *state) {
+    size_t at = 0, n = (size_t)c->m * (size_t)c->f.size;
+    int i, k;
+    memcpy(state + at, c->theta_f, sizeof(double) * n);
+    at += n;
+    memcpy(state + at, c->theta_mu, sizeof(double) * (size_t)c->mu.size);
+    at += (size_t)c->mu.size;
+    state[at++] = (double)c->hysteresis;
+    for (k = 0; k < c->dim; k++) state[at++] = c->centre[k];
+    state[at++] = (double)c->has_previous;
+    for (k = 0; k < c->m; k++) {
+        state[at++] = (double)c->previous_known[k];
+        state[at++] = c->previous[k];
+    }
+    state[at++] = c->last_step;
+    for (k = 0; k < c->m; k++) state[at++] = c->integral[k];
+    for (i = 0; i < c->m; i++)
+        if (c->measurement && c->diff[i].order > 0) {
+            state[at++] = (double)c->diff[i].started;
+            for (k = 0; k <= c->diff[i].order; k++) state[at++] = c->diff[i].z[k];
+        }
+}
+
+static int is_flag(double x) { return x == 0.0 || x == 1.0; }
+
+int ctrl_set_state(ctrl_core *c, const double *state) {
+    size_t at, n = (size_t)c->m * (size_t)c->f.size, k;
+    int i, j;
+    /* check everything before changing anything: a refused state leaves the core as it was */
+    at = n + (size_t)c->mu.size;
+    if (state[at] != 1.0 && state[at] != -1.0) {
+        snprintf(c->message, sizeof c->message, "state: hysteresis memory %g must be +1 or -1", state[at]);
+        return 1;
+    }
+    at += 1 + (size_t)c->dim;
+    for (k = 0; k < 1 + 2 * (size_t)c->m; k += k ? 2 : 1)
+        if (!is_flag(state[at + k])) {
+            snprintf(c->message, sizeof c->message, "state: flag %g of the previous command must be 0 or 1",
+                     state[at + k]);
+            return 1;
+        }
+    at += 1 + 2 * (size_t)c->m + 1 + (size_t)c->m;
+    for (i = 0; i < c->m; i++)
+        if (c->measurement && c->diff[i].order > 0) {
+            if (!is_flag(state[at])) {
+                snprintf(c->message, sizeof c->message, "state: differentiator flag %g must be 0 or 1", state[at]);
+                return 1;
+            }
+            at += 1 + (size_t)c->diff[i].order + 1;
+        }
+    at = 0;
+    memcpy(c->theta_f, state + at, sizeof(double) * n);
+    at += n;
+    memcpy(c->theta_mu, state + at, sizeof(double) * (size_t)c->mu.size);
+    at += (size_t)c->mu.size;
+    c->hysteresis = state[at++] > 0 ? 1 : -1;
+    for (j = 0; j < c->dim; j++) c->centre[j] = state[at++];
+    c->has_previous = state[at++] != 0.0;
+    for (j = 0; j < c->m; j++) {
+        c->previous_known[j] = state[at++] != 0.0;
+        c->previous[j] = state[at++];
+    }
+    c->last_step = state[at++];
+    for (j = 0; j < c->m; j++) c->integral[j] = state[at++];
+    for (i = 0; i < c->m; i++)
+        if (c->measurement && c->diff[i].order > 0) {
+            c->diff[i].started = state[at++] != 0.0;
+            for (j = 0; j <= c->diff[i].order; j++) c->diff[i].z[j] = state[at++];
+        }
+    c->terms_valid = c->signals_valid = 0;
+    return 0;
+}
