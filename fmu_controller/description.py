@@ -28,6 +28,10 @@ OPTIONAL_DESIGN = {"k_I": 0.0, "L": 0.0, "first_step": 1e-3, "max_step": 1e-3, "
 SCALARS = ("k_pd", "sigma_v", "sigma_f", "sigma_mu", "delta_mu", "Delta", "b", "eps_mu", "Phi", "k_mu",
            "mu_initial", "f_width", "mu_width", "hysteresis_initial", "first_step", "max_step", "measurement",
            "differentiator_extra_order")
+#: the highest relative degree an output may have: its reference's derivatives up to r are inputs, each
+#: described by an ordinal (fmu_controller.variables), and the surface is a polynomial of degree r - 1
+#: (100000 built tables of millions of variables: out of memory)
+MAX_RELATIVE_DEGREE = 8
 _NAME_CHARACTERS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_")
 
 
@@ -127,9 +131,11 @@ class _Reader:
             self.fail(where, f"{value!r} must be a finite number")
         return float(value)
 
-    def integer(self, value, where, minimum):
+    def integer(self, value, where, minimum, maximum=None):
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
             self.fail(where, f"{value!r} must be an integer >= {minimum}")
+        if maximum is not None and value > maximum:
+            self.fail(where, f"{value!r} is above the limit {maximum}")
         return value
 
     def entries(self, data, key):
@@ -157,7 +163,8 @@ def parse_description(data, source="<description>"):
     for where, entry in r.entries(data, "outputs"):
         r.table(entry, where, ("name", "unit", "relative_degree", "description"), ("name", "unit", "relative_degree"))
         outputs.append(Output(r.text(entry, "name", where, True), r.text(entry, "unit", where),
-                              r.integer(entry["relative_degree"], f"{where}.relative_degree", 1),
+                              r.integer(entry["relative_degree"], f"{where}.relative_degree", 1,
+                                        MAX_RELATIVE_DEGREE),
                               entry.get("description", entry["name"])))
     commands = []
     for where, entry in r.entries(data, "commands"):

@@ -14,7 +14,7 @@ from typing import NamedTuple
 from .description import PER_OUTPUT
 from .fmi.table import Variable
 
-#: derivative suffixes: y, y_dot, y_ddot, ...
+#: the ordinal of each derivative of a reference, up to description.MAX_RELATIVE_DEGREE
 _ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth")
 
 

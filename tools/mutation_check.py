@@ -5,7 +5,8 @@
     .venv/bin/python tools/mutation_check.py 3 7        # only these
 
 Each mutant replaces one snippet of one file (its text must occur exactly once:
-a mutant whose snippet has gone stale is reported, not skipped), may run a
+a mutant whose snippet has gone stale fails the check, and ``--list``, before
+anything runs, naming it), may run a
 command that regenerates derived files, then runs the test files that should
 kill it (stopping at the first failure). The tree is restored whatever happens.
 The score (killed / mutants) goes in CONTRIBUTING.md before a release.
@@ -99,28 +100,58 @@ MUTANTS = (
            ("tests/test_compiled_cores.py",)),
     Mutant("the Gaussians left out of the compiled step loop", "hypersonic_cosim/registry.py",
            '"controller", "network", "surfaces"', '"controller", "surfaces"', ("tests/test_compiled_cores.py",)),
-    Mutant("the master's loop stops at a warning", "hypersonic_cosim/master/stepping.pyx", "if status[0] > WARNING:",
-           "if status[0] >= WARNING:", ("tests/test_master_loop.py",), LOOP),
+    Mutant("the master's loop stops at a warning", "hypersonic_cosim/master/stepping.pyx",
+           "return status > WARNING or PyErr_Occurred()", "return status >= WARNING or PyErr_Occurred()",
+           ("tests/test_master_loop.py",), LOOP),
     Mutant("the master's loop records no last row off the output interval", "hypersonic_cosim/master/stepping.pyx",
            "if j % every == 0 or j == count:", "if j % every == 0:", ("tests/test_master_loop.py",), LOOP),
     Mutant("the master's loop drops the unit conversion", "hypersonic_cosim/master/stepping.pyx",
            "call.factor[j] * values[call.sources[j]] + call.offset[j]", "values[call.sources[j]]",
            ("tests/test_master_loop.py",), LOOP),
     Mutant("the master's loop counts a failed doStep as made", "hypersonic_cosim/master/stepping.pyx",
-           "return j - 1 - done, recorded, (STEP", "return j - done, recorded, (STEP",
+           "return j - 1 - done, recorded, _failure(STEP", "return j - done, recorded, _failure(STEP",
            ("tests/test_master_loop.py",), LOOP),
     Mutant("the master's loop ignores a Python exception an FMU left pending", "hypersonic_cosim/master/stepping.pyx",
            "return status > WARNING or PyErr_Occurred() != NULL", "return status > WARNING",
            ("tests/test_fault_handling.py::test_an_fmu_that_leaves_a_python_exception_pending_stops_the_run_naming_it",),
            LOOP),
+    Mutant("a connector without a unit ignores its FMU variable's (feet passed as metres)",
+           "hypersonic_cosim/master/checks.py",
+           "name = system.components[component].connectors[connector].unit or instances[component].variables"
+           "[connector].unit", "name = system.components[component].connectors[connector].unit",
+           ("tests/test_off_nominal_paths.py",)),
+    Mutant("an output without dependencies taken as depending on no input (a step of delay)",
+           "hypersonic_cosim/master/schedule.py", "inputs if deps is None else tuple(d.name for d in deps)",
+           "() if deps is None else tuple(d.name for d in deps)", ("tests/test_off_nominal_paths.py",)),
+    Mutant("a derived unit's time exponent with the wrong sign", "hypersonic_cosim/builder/units.py",
+           'exponents["s"] = exponents.get("s", 0) - power', 'exponents["s"] = exponents.get("s", 0) + power',
+           ("tests/test_off_nominal_paths.py", "tests/test_units.py")),
+    Mutant("an FMU state in the measurement mode without the differentiators' estimates",
+           "fmu_controller/controller.py",
+           '"differentiators": [None if d is None or d.z is None else list(d.z) for d in self.differentiators]',
+           '"differentiators": [None for d in self.differentiators]', ("tests/test_off_nominal_paths.py",)),
+    Mutant("a restored FMU state leaves the differentiators where they were", "fmu_controller/controller.py",
+           "d.z = None if z is None else tuple(float(x) for x in z)", "pass", ("tests/test_off_nominal_paths.py",)),
+    Mutant("a CSV write cut short left with its half row", "hypersonic_cosim/master/results.py",
+           "os.ftruncate(self._fd, self._size)", "pass", ("tests/test_results_cut.py",)),
+    Mutant("a campaign reads a part it did not write", "hypersonic_cosim/campaign/store.py",
+           "if (table.schema.metadata or {}).get(CAMPAIGN_KEY) != self._mark:", "if False:",
+           ("tests/test_campaign_store.py",)),
 )
+
+
+def _stale(mutant):
+    """Why the mutant's snippet does not occur exactly once in its file (the code was rewritten), or ""."""
+    path = ROOT / mutant.path
+    if not path.is_file():
+        return f"stale: {mutant.path} does not exist"
+    count = path.read_text().count(mutant.old)
+    return "" if count == 1 else f"stale: its snippet occurs {count} times in {mutant.path}, not once"
 
 
 def _run(mutant):
     path = ROOT / mutant.path
     original = path.read_text()
-    if original.count(mutant.old) != 1:
-        return "stale (snippet not found once)"
     try:
         path.write_text(original.replace(mutant.old, mutant.new))
         if mutant.regenerate:
@@ -141,9 +172,16 @@ def main(argv=None):
     parser.add_argument("--list", action="store_true")
     args = parser.parse_args(argv)
     chosen = [(k, m) for k, m in enumerate(MUTANTS, 1) if not args.numbers or k in args.numbers]
+    stale = [(k, m, _stale(m)) for k, m in chosen if _stale(m)]
     if args.list:
         for k, m in chosen:
-            print(f"{k:2d}. {m.what} ({m.path}) -> {', '.join(m.tests)}")
+            print(f"{k:2d}. {m.what} ({m.path}) -> {', '.join(m.tests)}{'  [' + _stale(m) + ']' if _stale(m) else ''}")
+    if stale:  # a stale mutant tests nothing: the check fails before any run, naming each
+        for k, m, why in stale:
+            print(f"{k:2d}. {why}: {m.what}; update the mutant to the code as it is now", file=sys.stderr)
+        print(f"mutation check failed: {len(stale)} stale mutant(s)", file=sys.stderr)
+        return 1
+    if args.list:
         return 0
     killed = 0
     for k, m in chosen:

@@ -16,6 +16,7 @@ What a run records, its metrics function and the spec the summary states are the
 (``resources/spec.toml``, :mod:`hypersonic_cosim.campaign.spec`), stored in the campaign's settings.
 """
 import hashlib
+import itertools
 import os
 import sys
 from pathlib import Path
@@ -95,8 +96,23 @@ def _dashboard(client):
         print(f"Dask dashboard: {client.dashboard_link}", file=sys.stderr)
 
 
+#: tasks in flight per worker: enough to keep each busy, few enough that --runs 10**9 holds no more futures
+IN_FLIGHT_PER_WORKER = 4
+
+
+def quiet_shutdown():
+    """Dask's own reports of a shutdown (a Ctrl-C, a worker stopped mid-task) silenced: its loggers to
+    CRITICAL, so the campaign's one line is the only one."""
+    import logging
+    for name in ("distributed", "tornado", "asyncio", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
 def execute(jobs, workers=None, scheduler=None, on_outcome=None):
-    """Run ``jobs`` on Dask; calls ``on_outcome(outcome, crashed)`` as each finishes (in completion order)."""
+    """Run ``jobs`` (any iterable, taken lazily) on Dask; calls ``on_outcome(outcome, crashed)`` as each
+    finishes (in completion order)."""
+    import signal
+
     import dask
     from distributed import Client, LocalCluster, as_completed
     from distributed.scheduler import KilledWorker
@@ -105,25 +121,60 @@ def execute(jobs, workers=None, scheduler=None, on_outcome=None):
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         cluster = None
         if scheduler is None:
-            cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1, processes=True,
-                                   dashboard_address=":0")  # any free port: never a clash
+            # the worker processes inherit an ignored SIGINT: a Ctrl-C at the terminal reaches the whole
+            # process group, and each worker would print its own traceback; this process stops them
+            previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1, processes=True,
+                                       dashboard_address=":0")  # any free port: never a clash
+            finally:
+                signal.signal(signal.SIGINT, previous)
         client = Client(scheduler or cluster)
+        if cluster is not None:  # our own workers: their reports of tasks cancelled by a Ctrl-C silenced too
+            from distributed.diagnostics.plugin import WorkerPlugin
+
+            class QuietCancellations(WorkerPlugin):
+                def setup(self, worker):
+                    import logging
+                    logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
+            client.register_plugin(QuietCancellations(), name="quiet-cancellations")
         _dashboard(client)
         try:
-            futures = {client.submit(run, job, key=f"run-{job.seed}-{job.index}", pure=False): job for job in jobs}
-            for future in as_completed(futures):
-                job = futures[future]
+            jobs = iter(jobs)
+            window = IN_FLIGHT_PER_WORKER * max(1, len(client.scheduler_info()["workers"]))
+            futures = {}
+
+            def submit(count):
+                for job in itertools.islice(jobs, count):
+                    futures[client.submit(run, job, key=f"run-{job.seed}-{job.index}", pure=False)] = job
+            submit(window)
+            running = as_completed(list(futures))
+            for future in running:
+                job = futures.pop(future)
                 try:
                     outcome, crashed = future.result(), False
                 except KilledWorker:
                     outcome = Outcome(job.index, draw(job.dispersions, job.seed, job.index), {},
                                       "crashed: the worker process died twice running it", {}, 0.0, 0.0)
                     crashed = True
+                before = set(futures)
+                submit(1)  # one in, one out: the in-flight count stays at the window
+                running.update(set(futures) - before)
                 on_outcome(outcome, crashed)
+        except BaseException:
+            quiet_shutdown()  # an interrupted or failed campaign: its one line, not Dask's reports of the teardown
+            raise
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
+
+
+def jobs_to_run(settings, spec, dispersions, finished, step_size_of_system):
+    """The jobs of the runs not yet ``finished``, made one at a time as they are taken (a generator: any
+    ``runs`` the store can hold starts at once, in flat memory)."""
+    return (job_of(settings, spec, dispersions, i, step_size_of_system) for i in range(settings["runs"])
+            if i not in finished)
 
 
 def run_campaign(system, dispersions, dispersions_text, runs, seed, out, workers=None, scheduler=None,
@@ -140,7 +191,9 @@ def run_campaign(system, dispersions, dispersions_text, runs, seed, out, workers
                            metrics or spec.function, spec)
     store = CampaignStore(out)
     finished = store.open(settings)
-    todo = [job_of(settings, spec, dispersions, i, description.step_size) for i in range(runs) if i not in finished]
+    for name, reason in store.set_aside:
+        print(f"{name} set aside in parts/set-aside/ ({reason}): its runs run again", file=sys.stderr)
+    todo = jobs_to_run(settings, spec, dispersions, finished, description.step_size)
     progress = CampaignProgress(runs, len(finished))
 
     def stored(outcome, crashed):
@@ -151,12 +204,16 @@ def run_campaign(system, dispersions, dispersions_text, runs, seed, out, workers
             store.flush()
 
     try:
-        if todo:
+        if len(finished) < runs:
             execute(todo, workers, scheduler, stored)
     finally:
         progress.close()
         store.flush()
     table = store.consolidate()
     result = verdict(table, spec)
-    (Path(out) / "summary.md").write_text(markdown(result, settings, spec))
+    text = markdown(result, settings, spec)
+    if store.set_aside:
+        text += "\nSet aside on resume (moved to parts/set-aside/, their runs run again):\n\n" + "".join(
+            f"- {name}: {reason}\n" for name, reason in store.set_aside)
+    (Path(out) / "summary.md").write_text(text)
     return result, table

@@ -18,9 +18,10 @@ what it keeps). It goes to any of:
   its last partial batch. Readable by pyarrow, pandas, polars, R and Julia;
 * CSV (``.csv``): the FMI cross-check layout that fmpy's ``read_csv`` reads
   (one header line of names, no units),
-  each value with repr's shortest round-trip digits (exact), written as each
-  block is handed over, flushed every 64 KiB and at the end (a killed run
-  loses its last block, up to 1,000 rows, and what the buffer held).
+  each value with repr's shortest round-trip digits (exact), each block
+  written as it is handed over, in one write of whole rows: a write cut
+  short (a full disk, a file-size limit) is truncated back to the last whole
+  row before its error is raised, so the file always ends on a whole row.
   Formatting costs about 27 us a row of 47 values, against 0.8 us for the
   Arrow stream (the paper scenario's rows, in blocks of 1,000);
 * CSV with units (``.units.csv``): the same rows under four header lines,
@@ -31,10 +32,19 @@ what it keeps). It goes to any of:
 :func:`read_results` reads any of them back as a structured array,
 :func:`read_signals` the :class:`Signal` of each column (units "" where the
 file holds none: a plain CSV, an Arrow stream written before units were).
+A CSV cut in a row (by another program, a copy cut short) is read up to its
+last whole row, with a :class:`CutResultsWarning` naming how many.
+
+Every writer creates its file anew (an existing one is removed first, so a
+hard link elsewhere is untouched) and refuses a symbolic link at its path
+(:func:`check_results_path`, which the command line calls before any FMU loads).
 """
 import csv
 import fnmatch
 import io
+import os
+import stat
+import warnings
 from pathlib import Path
 from typing import NamedTuple
 
@@ -99,6 +109,37 @@ def result_dtype(names):
     return np.dtype([("time", np.float64)] + [(name, np.float64) for name in names])
 
 
+class CutResultsWarning(UserWarning):
+    """A results file ends in a partial row: it was read up to its last whole row."""
+
+
+def check_results_path(path, label=None):
+    """Refuse (:class:`SystemDescriptionError`, naming ``label``, default the path) a results path a writer
+    must not write: a symbolic link (it would write the file it points to), something that is not a regular
+    file, a read-only file."""
+    path = Path(path)
+    label = label or f"{path}:"
+    if path.is_symlink():
+        raise SystemDescriptionError(f"{label} is a symbolic link: results are not written through a link "
+                                     f"(remove it, or choose another --out)")
+    if path.exists() and not path.is_file():
+        raise SystemDescriptionError(f"{label} is not a file; the results cannot be written")
+    if path.exists() and (not os.access(path, os.W_OK) or not path.stat().st_mode & 0o222):
+        raise SystemDescriptionError(f"{label} is read-only: remove it or make it writable to replace it")
+
+
+def _create(path):
+    """The file descriptor of ``path`` created anew for writing: checked, the old file removed, then created
+    exclusively without following a link (one made meanwhile is refused by the OS)."""
+    check_results_path(path)
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
+    return os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | getattr(os, "O_CLOEXEC", 0),
+                   stat.S_IRUSR | stat.S_IWUSR | stat.S_IRGRP | stat.S_IWGRP | stat.S_IROTH | stat.S_IWOTH)
+
+
 class MemoryRecorder:
     """Rows into a preallocated array of ``capacity`` rows; :meth:`result` is the structured array."""
 
@@ -126,18 +167,33 @@ class CsvWriter:
 
     def __init__(self, path, names, signals=None):
         self.path = Path(path)
-        self._file = self.path.open("w", buffering=1 << 16, newline="")
-        self._file.write(self._header(names, signals))
+        self._fd = _create(self.path)
+        self._size = 0  #: bytes written up to the last whole line
         self._format = ",".join(["%r"] * (1 + len(names))) + "\n"
         self.rows = 0
+        self._write(self._header(names, signals))
 
     def record(self, times, rows):
         form = self._format
-        self._file.write("".join(form % (t, *row) for t, row in zip(times.tolist(), rows.tolist())))
+        self._write("".join(form % (t, *row) for t, row in zip(times.tolist(), rows.tolist())))
         self.rows += len(times)
 
+    def _write(self, text):
+        """Whole lines, or none: a write cut short is truncated back to the last whole line, then raised."""
+        data = text.encode()
+        rest = memoryview(data)
+        try:
+            while rest:
+                rest = rest[os.write(self._fd, rest):]
+        except OSError:
+            os.ftruncate(self._fd, self._size)
+            raise
+        self._size += len(data)
+
     def close(self):
-        self._file.close()
+        if self._fd is not None:
+            fd, self._fd = self._fd, None
+            os.close(fd)
 
     @staticmethod
     def _header(names, signals):
@@ -170,6 +226,7 @@ class ArrowStreamWriter:
         self._schema = pa.schema([pa.field(name, pa.float64(), metadata={key.encode(): value.encode() for key, value
                                                                          in signal._asdict().items()})
                                   for name, signal in zip(("time", *names), _described(names, signals))])
+        os.close(_create(self.path))  # created anew, never through a link; then opened by Arrow
         self._sink = pa.OSFile(str(self.path), "wb")
         self._writer = pa.ipc.new_stream(self._sink, self._schema)
         self._times = np.empty(batch_rows)
@@ -262,7 +319,16 @@ def _csv_header(path, lines):
 
 
 def _table(path, names, skip):
-    data = np.loadtxt(path, delimiter=",", skiprows=skip, ndmin=2)
+    """The rows after ``skip`` header lines, up to the last whole line (a file cut in a row: a warning)."""
+    text = Path(path).read_bytes()
+    end = text.rfind(b"\n") + 1
+    if end < len(text):  # the last line has no line end: a cut, not a row
+        whole = max(0, text.count(b"\n") - skip)
+        warnings.warn(CutResultsWarning(f"{path}: cut in a row: read up to its last whole row ({whole} rows; "
+                                        f"the {len(text) - end} bytes after it left out)"), stacklevel=3)
+    data = np.loadtxt(io.StringIO(text[:end].decode()), delimiter=",", skiprows=skip, ndmin=2)
+    if data.size == 0:
+        data = np.empty((0, len(names)))
     return np.ascontiguousarray(data).view(result_dtype(names[1:])).reshape(-1)
 
 

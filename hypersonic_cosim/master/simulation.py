@@ -39,7 +39,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .checks import check_connectors, driven_inputs, parameter_values, split_name, typed_value
-from .errors import SystemDescriptionError
+from .errors import CoSimulationError, SystemDescriptionError, one_line
 from .fmu import FmuInstance
 from .results import BLOCK_ROWS, MemoryRecorder, describe, open_writer, select_signals
 from .schedule import ALGORITHMS, plan
@@ -120,6 +120,8 @@ class CoSimulation:
         self._set_times(step_size, start_time, stop_time)
         self._workdir = Path(tempfile.mkdtemp(prefix="cosim_"))
         self.instances = {}
+        self._state = "loaded"  #: loaded (no FMU instantiated), ready, failed or closed: see _require
+        self._failure = ""      #: the failure's message, in the failed state
         try:
             self._load(parameters)
             if initialize:
@@ -161,8 +163,32 @@ class CoSimulation:
         self.signals = signal_names(batches)  #: ``component.variable`` of every output the loop reads
         self._driven = driven_inputs(self.connections)
 
+    def _require(self, what, *states):
+        """Refuse ``what`` unless the object is in one of ``states``: a closed object's instances are freed, and
+        the compiled loop would step freed memory (a segmentation fault), a failed one's FMUs are in an error
+        state."""
+        if self._state in states:
+            return
+        reason = {"closed": "this CoSimulation is closed (close() or the end of its with block)",
+                  "loaded": "this CoSimulation is not initialized: call initialize() first",
+                  "failed": f"this CoSimulation failed ({self._failure}): reset() or close() it",
+                  "ready": "this CoSimulation is already initialized: reset() it for another run"}[self._state]
+        raise CoSimulationError(f"{what}: {reason}")
+
     def initialize(self):
         """Instantiate (where not yet), set up, set the parameters and initialize every FMU at the start time."""
+        self._require("initialize()", "loaded")
+        try:
+            self._initialize()
+        except BaseException as error:
+            self._fail(error)
+            raise
+        self._state = "ready"
+
+    def _fail(self, error):
+        self._state, self._failure = "failed", one_line(error) or type(error).__name__
+
+    def _initialize(self):
         t0 = self.start_time
         for instance in self.instances.values():  # every library loaded before any instance is made
             instance.load()
@@ -186,6 +212,7 @@ class CoSimulation:
     # -- stepping -----------------------------------------------------------
     def step(self, count=1):
         """Advance ``count`` communication steps; afterwards every input is set at the new time."""
+        self._require("step()", "ready")
         self.advance(count)
         return self.time
 
@@ -198,6 +225,7 @@ class CoSimulation:
         raised. ``progress(k, count)`` is called about 200 times. The state before the first step is not
         recorded here.
         """
+        self._require("advance()", "ready")
         if self.steps is not None and self._k + count > self.steps:
             raise SystemDescriptionError(f"{count} more steps of {self.step_size!r} s from t = {self.time!r} s pass "
                                          f"the stop time {self.stop_time!r} s")
@@ -220,13 +248,18 @@ class CoSimulation:
                 for recorder in recorders:
                     recorder.record(times[:recorded], block)
             if failure is not None:
-                self._transfers.fail(*failure)
+                try:
+                    self._transfers.fail(*failure)
+                except CoSimulationError as error:
+                    self._fail(error)
+                    raise
             if progress is not None and (done % report == 0 or done == count):
                 progress(done, count)
         return self.time
 
     def record(self, recorders, selection=None):
         """Record the current point (for the start of a run)."""
+        self._require("record()", "ready", "failed")
         values = self._transfers.values
         row = values if selection is None else values[selection]
         for recorder in recorders:
@@ -235,6 +268,7 @@ class CoSimulation:
     # -- values -------------------------------------------------------------
     def get(self, name):
         """The current value of ``component.variable`` (any Real variable; outputs from the last propagation)."""
+        self._require("get()", "ready", "failed")
         index = self._transfers.index.get(name)
         if index is not None:
             return float(self._transfers.values[index])
@@ -243,6 +277,7 @@ class CoSimulation:
 
     def set(self, name, value):
         """Set the Real input ``component.variable`` (not driven by a connection) and propagate again."""
+        self._require("set()", "ready")
         instance, variable = self._variable(name)
         driver = self._driven.get((instance.name, variable.name))
         if driver is not None:
@@ -265,13 +300,17 @@ class CoSimulation:
     # -- repeated runs, end ---------------------------------------------------
     def reset(self, parameters=None):
         """Back to the start time on the same instances (fmi2Reset), with new ``parameters`` overrides."""
+        self._require("reset()", "ready", "failed", "loaded")
         self._parameter_values = parameter_values(self.system, self.instances, parameters)
         for instance in self.instances.values():
-            instance.reset()
+            if instance.fmu is not None:  # instantiated (not so before a first initialize())
+                instance.reset()
+        self._state = "loaded"
         self.initialize()
 
     def close(self):
         """Terminate and free every instance, remove the work folder. Idempotent."""
+        self._state = "closed"
         for instance in self.instances.values():
             instance.release()
         shutil.rmtree(self._workdir, ignore_errors=True)
