@@ -276,3 +276,41 @@ def test_closed_loop_with_the_native_plant_matches_and_meets_the_spec(built_fmus
     figures = of_cosimulation(native)
     print(f"native plant loop: {figures}")
     assert meets_spec(figures)
+
+
+def test_model_exchange_applies_the_input_limits_to_the_derivatives(native_fmu):
+    """Model Exchange has no step to rate-limit in: the deflection limit and the throttle range act on the input as
+    it is. Inputs beyond both give the derivatives of the clipped inputs (the Python core's rates there) and say
+    so in delta_e_actual and beta_c_actual."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Model
+    description = read_model_description(str(native_fmu))
+    reference = {v.name: v.valueReference for v in description.modelVariables}
+    model = FMU2Model(guid=description.guid, unzipDirectory=extract(str(native_fmu)), instanceName="plant",
+                      modelIdentifier=description.modelExchange.modelIdentifier)
+    model.instantiate()
+    try:
+        model.setupExperiment(startTime=0.0)
+        model.enterInitializationMode()
+        model.exitInitializationMode()
+        model.newDiscreteStates()
+        model.enterContinuousTimeMode()
+        limit = model.getReal([reference["elevator_limit"]])[0]
+        def derivatives(inputs):
+            model.setReal([reference["beta_c"], reference["delta_e"]], list(inputs))
+            values = (c_double * len(STATE_NAMES))()
+            model.getDerivatives(values, len(values))
+            return np.array(values), tuple(model.getReal([reference["beta_c_actual"], reference["delta_e_actual"]]))
+
+        states = (c_double * len(STATE_NAMES))()
+        model.getContinuousStates(states, len(states))
+        for commanded, applied in (((1.7, 1.3 * limit), (1.0, limit)), ((-0.4, -2.0 * limit), (0.0, -limit))):
+            ours, actual = derivatives(commanded)
+            assert actual == applied
+            assert np.array_equal(ours, derivatives(applied)[0])  # the same as the inputs at their limits
+            expected = np.array(rates(tuple(states), applied, VehicleParameters()))
+            assert np.all(np.abs(ours - expected) <= 1e-12 * (np.abs(expected) + NOMINALS)), (ours, expected)
+            assert not np.array_equal(ours, derivatives((0.5 * applied[0] + 0.25, 0.5 * applied[1]))[0])
+    finally:
+        model.terminate()
+        model.freeInstance()

@@ -137,6 +137,9 @@ MUTANTS = (
     Mutant("a campaign reads a part it did not write", "hypersonic_cosim/campaign/store.py",
            "if (table.schema.metadata or {}).get(CAMPAIGN_KEY) != self._mark:", "if False:",
            ("tests/test_campaign_store.py",)),
+    Mutant("the native plant's Model Exchange ignores the elevator's deflection limit",
+           "fmu_plant_native/sources/plant_fmi2.c", "plant_clipped_elevator(a, m->values[VR_delta_e])",
+           "m->values[VR_delta_e]", ("tests/test_plant_native.py",)),
 )
 
 
