@@ -229,6 +229,9 @@ fmi2Status fmi2SetupExperiment(fmi2Component component, fmi2Boolean toleranceDef
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     if (out_of_sequence(c, "fmi2SetupExperiment", INSTANTIATED)) return fmi2Error;
     c->time = startTime;
+#ifdef MODEL_TIMED
+    model_set_time(c->data, startTime);
+#endif
     return fmi2OK;
 }
 
@@ -596,6 +599,9 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
     (void)noSetFMUStatePriorToCurrentCommunicationPoint;
     if (wrong_interface(c, "fmi2DoStep", fmi2CoSimulation) || out_of_sequence(c, "fmi2DoStep", STEP_COMPLETE))
         return fmi2Error;
+#ifdef MODEL_TIMED
+    model_set_time(c->data, currentCommunicationPoint);
+#endif
     if (model_do_step(c->data, communicationStepSize, reason) != 0) {
         model_repr(currentCommunicationPoint, time);
         log_message(c, fmi2Discard, 0, "step at t = %s s refused: %s", time, reason);

@@ -77,4 +77,12 @@ int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON]);
  * validity): 0, or -1 with the reason (fmi2Error, the instance keeps its state). */
 int model_state_restore_check(const model_data *candidate, char reason[MODEL_REASON]);
 
+/* A model whose values are functions of time (the reference generator) defines MODEL_TIMED before it includes
+ * this header and supplies this function too: the layer tells it the time, at fmi2SetupExperiment (the start
+ * time) and at each fmi2DoStep before model_do_step (the step's communication point), so that it can keep its
+ * own time as the Python FMU does (on a fixed grid, t0 + n h). A fresh instance's time is 0. */
+#ifdef MODEL_TIMED
+void model_set_time(model_data *m, double time);
+#endif
+
 #endif

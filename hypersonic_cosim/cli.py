@@ -6,7 +6,8 @@
     hypersonic-cosim run build/CoupledMasses.fmu --input-file forces.csv --stop-time 10 --out masses/
     hypersonic-cosim plot results/results.arrows plant.h reference.h_d --out h.png
     hypersonic-cosim convert results/results.arrows results/results.csv
-    hypersonic-cosim export-controller fmu_controller/descriptions/coupled_masses.toml --out build/
+    hypersonic-cosim export-controller fmu_controller/descriptions/coupled_masses.toml --out build/  # native (C)
+    hypersonic-cosim export-controller fmu_controller/descriptions/coupled_masses.toml --pythonfmu --out build/
     eval "$(hypersonic-cosim host-env)"   # before running the FMUs in a non-Python host (ecos, proxyfmu)
 
 ``run`` exits 2 on a malformed system or option (nothing ran), 1 on an FMU
@@ -21,10 +22,12 @@ and matplotlib load inside the command that needs them (tests/test_cli_startup.p
 """
 import argparse
 import math
+import os
 import signal
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 from . import __version__
@@ -36,6 +39,8 @@ PROGRAM = "hypersonic-cosim"
 
 
 EXIT_REFUSED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_SOFTWARE = 2, 1, 130, 70
+#: standard output closed by its reader: 128 + SIGPIPE, what a command killed by the signal returns
+EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
@@ -119,7 +124,18 @@ def _writable_folder(folder):
                                      f"{error.strerror or error}") from None
 
 
+def _results_file(folder, format):
+    """The results file in ``--out`` ``folder``, the folder and the file probed before any FMU loads: the
+    folder writable, the file not a link, a folder or read-only (a writer creates it anew)."""
+    from .master.results import check_results_path
+    _writable_folder(folder)
+    out = folder / f"results{formats.named(format).suffix}"
+    check_results_path(out, f"--out {str(folder)!r}: {out.name} there")
+    return out
+
+
 def _parser():
+    from hypersonic_cosim.campaign.cli import MAX_RUNS, add_commands, integer_in  # the standard library's only
     parser = _Parser(prog=PROGRAM, description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"{PROGRAM} {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -139,7 +155,8 @@ def _parser():
                      help="override a parameter value, in the variable's unit (repeatable)")
     run.add_argument("--from-campaign", type=Path, metavar="FOLDER",
                      help="run one run of a campaign alone, bit for bit: its drawn values (with --run)")
-    run.add_argument("--run", type=int, metavar="INDEX", help="the campaign run to reproduce")
+    run.add_argument("--run", type=integer_in(0, MAX_RUNS - 1, "a campaign's run indices"), metavar="INDEX",
+                     help="the campaign run to reproduce")
     run.add_argument("--input-file", type=Path, metavar="CSV", help="an FMU's inputs, fmpy's CSV layout: time [s], "
                                                                  "then one column per input (a single FMU only)")
     info = commands.add_parser("info", help="the components of a system (or an FMU) and their variables: the "
@@ -158,8 +175,9 @@ def _parser():
                                                            "description (TOML)")
     export.add_argument("description", type=Path)
     export.add_argument("--out", type=Path, default=Path("build"), help="destination folder (default: build/)")
-    from hypersonic_cosim.campaign.cli import add_commands  # the Monte Carlo: a campaign of runs of this master
-    add_commands(commands)
+    export.add_argument("--pythonfmu", action="store_true", help="the pythonfmu FMU (the law in Python, editable; "
+                        "needs a host with CPython and numpy) instead of the native source FMU (C, any FMI host)")
+    add_commands(commands)  # the Monte Carlo: a campaign of runs of this master
     return parser
 
 
@@ -169,7 +187,7 @@ def _export(args):
     from hypersonic_cosim.fmu_controller.errors import ControllerError
     _writable_folder(args.out)
     try:
-        path = export_controller(args.description, args.out)
+        path = export_controller(args.description, args.out, native=not args.pythonfmu)
     except ControllerError as error:
         raise SystemDescriptionError(str(error)) from None
     print(f"{path} (fmpy validate: no problems)")
@@ -229,11 +247,7 @@ def _run(args, interruption):
     from .master.fmu import quiet_fmu_reasons
     single = args.system.suffix.lower() == ".fmu"
     simulate, start, stop = _single_fmu(args) if single else _system(args)
-    _writable_folder(args.out)
-    out = args.out / f"results{formats.named(args.format).suffix}"
-    if out.exists() and not out.is_file():
-        raise SystemDescriptionError(f"--out {str(args.out)!r}: {out.name} there is not a file; the results "
-                                     f"cannot be written")
+    out = _results_file(args.out, args.format)
     quiet_fmu_reasons()  # an FMU's reason is quoted in the one line below, not also written on its own
     # the bar's simulated time (no stop time: simulate_ssp refuses the run before any step)
     progress = _RunProgress(interruption, start, stop if stop is not None else math.nan)
@@ -266,13 +280,20 @@ def _run(args, interruption):
 def _convert(args):
     import numpy as np
 
-    from .master.results import BLOCK_ROWS, open_writer, read_results, read_signals
+    from .master.results import BLOCK_ROWS, CutResultsWarning, open_writer, read_results, read_signals
     try:
-        rows = read_results(args.source)
+        with warnings.catch_warnings(record=True) as cut:
+            warnings.simplefilter("always", CutResultsWarning)
+            rows = read_results(args.source)
         signals = read_signals(args.source)  # units and descriptions go where the target format holds them
     except (OSError, ValueError) as error:
         raise SystemDescriptionError(f"{args.source}: {error}") from None
-    writer = open_writer(args.target, rows.dtype.names[1:], signals=signals)
+    for warning in (w for w in cut if issubclass(w.category, CutResultsWarning)):  # its whole rows, said so
+        print(f"{PROGRAM}: warning: {one_line(warning.message)}", file=sys.stderr)
+    try:
+        writer = open_writer(args.target, rows.dtype.names[1:], signals=signals)
+    except OSError as error:
+        raise SystemDescriptionError(f"{args.target}: cannot write it: {error.strerror or error}") from None
     try:
         table = rows.view(np.float64).reshape(len(rows), -1)
         for block in (table[k:k + BLOCK_ROWS] for k in range(0, len(table), BLOCK_ROWS)):
@@ -291,11 +312,7 @@ def _info(args):
 
 def _plot(args):
     """The signals of a results file against time, by :func:`hypersonic_cosim.plotting.plot`."""
-    try:
-        from .plotting import plot  # matplotlib: only for this command
-    except ImportError as error:
-        raise SystemDescriptionError(f"plot needs matplotlib (pip install 'hypersonic-cosim[plot]'): "
-                                     f"{one_line(error)}") from None
+    from .plotting import plot  # matplotlib: only for this command
     if not args.results.is_file():
         raise SystemDescriptionError(f"{args.results}: no such results file")
     try:
@@ -349,6 +366,9 @@ def main(argv=None):
     except KeyboardInterrupt:  # before the run's own handling (starting up, unpacking), or another command
         print(f"{_end_of_bar()}{PROGRAM}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader of standard output left (| head): nothing to report, as for git or ls
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # the flush at exit would fail again
+        return EXIT_BROKEN_PIPE
     except Exception as error:  # a fault of this program, not of the input: still one line, no traceback
         print(f"{PROGRAM}: internal error ({type(error).__name__}): {one_line(error)}; please report it with "
               f"the command that caused it", file=sys.stderr)

@@ -87,9 +87,12 @@ PACKAGES = (
                fmus=(PythonFmu("CoupledMasses", "variables:VARIABLES", "model:MassesParameters"),)),
     FmuPackage("fmu_plant_native", "the winged-cone plant in C, generated from fmu_plant's one source",
                native_fmus=("HypersonicPlantNative",), package_data=("sources/*.c", "sources/*.h")),
+    FmuPackage("fmu_reference_native", "the reference commands in C, equal to fmu_reference's to the bit",
+               native_fmus=("ReferenceGeneratorNative",), package_data=("sources/*.c", "sources/*.h")),
     FmuPackage("fmu_native", "the generic FMI 2.0 layer in C every native FMU compiles with its model (no FMU)",
                package_data=("*.c", "*.h")),
     FmuPackage("fmu_controller_native", "the adaptive sliding controller's core in C, equivalent to fmu_controller's",
+               native_fmus=("AdaptiveSlidingControllerNative", "MassesControllerNative"),
                package_data=("sources/*.c", "sources/*.h")),
 )
 

@@ -1,12 +1,14 @@
 """Exporting a controller FMU for any plant of the paper's class (hypersonic-cosim export-controller).
 
 A three-output description written here (r = (1, 2, 2)) exported, validated and
-flown against a plant of the class written here; the refusals of what the theory
-does not cover; the coupled-masses system of ssp/ end to end.
+flown against a plant of the class written here, both as the native source FMU
+(the default) and as the pythonfmu FMU (--pythonfmu); the refusals of what the
+theory does not cover; the coupled-masses system of ssp/ end to end.
 """
 import math
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -129,19 +131,29 @@ def _references(t):
             "y_d_ddot": -0.098 * math.sin(0.7 * t), "phi_d": 0.1, "phi_d_dot": 0.0, "phi_d_ddot": 0.0}
 
 
-def _export(description, tmp_path):
+def _export(description, tmp_path, *options):
     path = tmp_path / "description.toml"
     path.write_text(description)
-    return subprocess.run([COMMAND, "export-controller", str(path), "--out", str(tmp_path)], capture_output=True,
-                          text=True, timeout=300)
+    return subprocess.run([COMMAND, "export-controller", str(path), "--out", str(tmp_path), *options],
+                          capture_output=True, text=True, timeout=300)
 
 
-@pytest.fixture(scope="module")
-def three_axis(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("three_axis")
-    done = _export(THREE_OUTPUTS, folder)
+@pytest.fixture(scope="module", params=["native", "pythonfmu"])
+def three_axis(request, tmp_path_factory):
+    """The export of THREE_OUTPUTS: the native source FMU (the default) and the pythonfmu FMU (--pythonfmu)."""
+    folder = tmp_path_factory.mktemp(f"three_axis_{request.param}")
+    done = _export(THREE_OUTPUTS, folder, *(["--pythonfmu"] if request.param == "pythonfmu" else []))
     assert done.returncode == 0, done.stderr
-    return folder / "ThreeAxis.fmu"
+    fmu = folder / "ThreeAxis.fmu"
+    assert done.stdout == f"{fmu} (fmpy validate: no problems)\n"
+    with zipfile.ZipFile(fmu) as archive:
+        names = archive.namelist()
+    # both carry binaries for linux64 and win64 (pythonfmu's load CPython); only the native FMU has sources and
+    # only the pythonfmu FMU Python modules
+    assert {"binaries/linux64/ThreeAxis.so", "binaries/win64/ThreeAxis.dll"} <= set(names)
+    assert ("sources/buildDescription.xml" in names) == (request.param == "native")
+    assert any(name.endswith(".py") for name in names) == (request.param == "pythonfmu")
+    return fmu
 
 
 def test_the_export_is_valid_and_its_interface_follows_the_description(three_axis):
@@ -199,10 +211,11 @@ def test_the_export_tracks_a_plant_of_the_class(three_axis):
     (('unit = "rad"\nrelative_degree', 'unit = "furlong"\nrelative_degree'),
      "outputs[3].unit: 'furlong' is not a unit the build knows"),
 ])
-def test_what_the_theory_does_not_cover_is_refused_with_its_reason(tmp_path, change, message):
+@pytest.mark.parametrize("options", [(), ("--pythonfmu",)])
+def test_what_the_theory_does_not_cover_is_refused_with_its_reason(tmp_path, change, message, options):
     old, new = change
     assert THREE_OUTPUTS.count(old) >= 1
-    done = _export(THREE_OUTPUTS.replace(old, new, 1), tmp_path)
+    done = _export(THREE_OUTPUTS.replace(old, new, 1), tmp_path, *options)
     assert done.returncode == 2, done.stderr
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("hypersonic-cosim: refused: ") and message in lines[0], lines

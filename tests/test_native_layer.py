@@ -120,10 +120,15 @@ def unpacked(native_fmu, tmp_path_factory):
 
 
 def test_the_dll_exports_every_fmi2_function_and_imports_only_system_libraries(unpacked):
+    check_win64_dll(unpacked / "binaries" / "win64" / "HypersonicPlantNative.dll")
+
+
+def check_win64_dll(dll):
+    """The DLL exports every FMI 2.0 function and imports only system libraries (read from its PE tables); the
+    other native FMUs' tests use it too."""
     objdump = shutil.which("x86_64-w64-mingw32-objdump")
     if objdump is None:
         pytest.skip("x86_64-w64-mingw32-objdump (binutils-mingw-w64) is not installed: run make setup")
-    dll = unpacked / "binaries" / "win64" / "HypersonicPlantNative.dll"
     table = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True).stdout
     exports = table.split("[Ordinal/Name Pointer] Table", 1)[1]
     exported = set(re.findall(r"\]\s+(fmi2\w+)", exports))
