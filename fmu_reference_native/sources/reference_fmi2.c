@@ -1,0 +1,172 @@
+/* The native reference generator on the FMI 2.0 layer (fmu_native/fmi2_functions.c, interface fmi2_model.h).
+ *
+ * Here only what is the generator's: its instance data, the commands of the parameters (reference_core.c) and
+ * the time keeping of the Python adapter (fmu_reference/adapter.py): while the master steps on a fixed grid the
+ * time after a step is t0 + (n + 1) h, otherwise the step's communication point + its size. The outputs are the
+ * commands and their derivatives at that time, computed when read. Co-Simulation only: no continuous state. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#define MODEL_TIMED
+#include "fmi2_model.h"
+#include "model_repr.h"
+#include "reference_core.h"
+#include "reference_interface_generated.h"
+
+/* plain data (no pointers): an FMU state is a copy of it */
+struct model_data {
+    model_interface interface;
+    double values[REFERENCE_VARIABLES];  /* parameters, by value reference */
+    int built;                           /* the commands are those of the present parameters */
+    reference_step velocity;
+    reference_sinusoid altitude;
+    int initialized;                     /* model_set_time gives the start time before, a step's point after */
+    double start_time, time, point;      /* [s]; point: the communication point of the step to come */
+    int on_grid;                         /* the master keeps the fixed grid of step grid_step ... */
+    double grid_step;                    /* [s] */
+    double grid_steps;                   /* ... and has taken grid_steps steps of it (an integer, exact) */
+};
+
+/* no continuous states: the nominals are never read (a C array cannot be empty; the layer copies from it) */
+static const double NO_NOMINALS[1] = {1.0};
+
+const model_description MODEL = {REFERENCE_MODEL_IDENTIFIER, REFERENCE_GUID, REFERENCE_VARIABLES, REFERENCE_NAMES,
+                                 REFERENCE_CAUSALITY, REFERENCE_TYPES, 0, NO_NOMINALS, sizeof(model_data)};
+
+void model_instantiate(model_data *m, model_interface interface) {
+    int k;
+    m->interface = interface;
+    for (k = 0; k < REFERENCE_VARIABLES; k++) m->values[k] = REFERENCE_START[k];
+}
+
+void model_set_real(model_data *m, unsigned vr, double value) {
+    if (m->values[vr] != value) m->built = 0;
+    m->values[vr] = value;
+}
+
+void model_set_time(model_data *m, double time) {
+    if (m->initialized) {
+        m->point = time;
+    } else {
+        m->start_time = time;
+    }
+}
+
+/* ReferenceGenerator._build: the commands of the present parameters */
+static int build(model_data *m, char reason[MODEL_REASON]) {
+    reference_parameters parameters;
+    char why[REFERENCE_REASON];
+    if (m->built) return 0;
+    reference_parameters_from(m->values, &parameters);
+    if (reference_commands(&parameters, &m->velocity, &m->altitude, why) != 0) {
+        snprintf(reason, MODEL_REASON, "invalid parameters: %s", why);
+        return -1;
+    }
+    m->built = 1;
+    return 0;
+}
+
+/* ReferenceGenerator.initialize: the commands, the time at the start, off any grid */
+static int initialize(model_data *m, char reason[MODEL_REASON]) {
+    if (build(m, reason) != 0) return -1;
+    m->time = m->start_time;
+    m->on_grid = 0;
+    return 0;
+}
+
+int model_enter_initialization(model_data *m, char reason[MODEL_REASON]) { return initialize(m, reason); }
+
+int model_exit_initialization(model_data *m, char reason[MODEL_REASON]) {
+    if (initialize(m, reason) != 0) return -1;  /* parameters may have changed in initialization mode */
+    m->initialized = 1;
+    return 0;
+}
+
+int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_REASON]) {
+    double velocity[REFERENCE_VELOCITY_ORDER + 1], altitude[REFERENCE_ALTITUDE_ORDER + 1];
+    int k = (int)vr - REFERENCE_FIRST_OUTPUT;
+    if (REFERENCE_CAUSALITY[vr] == MODEL_PARAMETER) {
+        *value = m->values[vr];
+        return 0;
+    }
+    if (build(m, reason) != 0) return -1;
+    /* V_d ... V_d''', then h_d ... h_d'''' (the table's order) */
+    if (k <= REFERENCE_VELOCITY_ORDER) {
+        reference_step_derivatives(&m->velocity, m->time, velocity);
+        *value = velocity[k];
+    } else {
+        reference_sinusoid_derivatives(&m->altitude, m->time, altitude);
+        *value = altitude[k - REFERENCE_VELOCITY_ORDER - 1];
+    }
+    return 0;
+}
+
+/* adapter._close: equal but for how masters represent t0 + n h */
+static int close_to(double a, double b, double scale) { return fabs(a - b) <= 1e-6 * fabs(scale); }
+
+/* ReferenceGenerator.step, at the communication point model_set_time gave */
+int model_do_step(model_data *m, double dt, char reason[MODEL_REASON]) {
+    double h = m->on_grid ? m->grid_step : dt, steps = m->on_grid ? m->grid_steps : 0.0;
+    char text[32];
+    if (!(dt > 0.0 && dt < INFINITY)) {
+        model_repr(dt, text);
+        snprintf(reason, MODEL_REASON, "the communication step %s s must be finite and > 0", text);
+        return -1;
+    }
+    if (!isfinite(m->point)) {
+        model_repr(m->point, text);
+        snprintf(reason, MODEL_REASON, "the communication point %s s is not finite", text);
+        return -1;
+    }
+    if (close_to(dt, h, h) && close_to(m->point, m->start_time + steps * h, h) && (m->on_grid || steps == 0.0)) {
+        m->on_grid = 1;
+        m->grid_step = h;
+        m->grid_steps = steps + 1.0;
+        m->time = m->start_time + (steps + 1.0) * h;
+    } else {
+        m->on_grid = 0;  /* off the fixed grid: from now on the master's own times */
+        m->time = m->point + dt;
+    }
+    return 0;
+}
+
+/* no continuous states (MODEL.continuous_states is 0: the layer refuses Model Exchange) */
+void model_get_states(const model_data *m, double x[]) { (void)m; (void)x; }
+void model_set_states(model_data *m, const double x[]) { (void)m; (void)x; }
+int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON]) {
+    (void)m; (void)dx; (void)reason;
+    return 0;
+}
+
+/* A restored state must be one this generator could have reached: a known interface, finite times, a grid of a
+ * step > 0 and a whole number of steps, and commands that are those of its parameters (bit for bit: the same
+ * computation), as the Python adapter rebuilds them from the parameters when it restores a state. */
+int model_state_restore_check(const model_data *candidate, char reason[MODEL_REASON]) {
+    model_data fresh;
+    if (candidate->interface != MODEL_CO_SIMULATION) {
+        snprintf(reason, MODEL_REASON, "interface %d is not Co-Simulation", (int)candidate->interface);
+        return -1;
+    }
+    if (!isfinite(candidate->start_time) || !isfinite(candidate->time)) {
+        snprintf(reason, MODEL_REASON, "its time is not finite");
+        return -1;
+    }
+    if (candidate->on_grid && !(candidate->grid_step > 0.0 && candidate->grid_step < INFINITY &&
+                                candidate->grid_steps >= 1.0 && candidate->grid_steps == floor(candidate->grid_steps))) {
+        snprintf(reason, MODEL_REASON, "its fixed grid is not a whole number of steps of a size > 0");
+        return -1;
+    }
+    if (!candidate->built) return 0;  /* nothing computed yet: initialization checks the parameters */
+    fresh = *candidate;
+    fresh.built = 0;
+    if (build(&fresh, reason) != 0) return -1;
+    if (memcmp(&fresh.velocity, &candidate->velocity, sizeof fresh.velocity) != 0 ||
+        memcmp(&fresh.altitude, &candidate->altitude, sizeof fresh.altitude) != 0) {
+        snprintf(reason, MODEL_REASON, "the commands it holds are not those of its parameters");
+        return -1;
+    }
+    return 0;
+}
+
+/* the FMI 2.0 functions: the layer, compiled with this model */
+#include "fmi2_functions.c"
