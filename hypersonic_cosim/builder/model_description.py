@@ -45,7 +45,7 @@ def _unit_definitions(units):
     return node
 
 
-def _insert_in_order(root, node):
+def insert_in_order(root, node):
     position = _CHILD_ORDER.index(node.tag)
     for index, child in enumerate(root):
         if _CHILD_ORDER.index(child.tag) > position:
@@ -94,7 +94,7 @@ def complete(xml_bytes, variables, derivatives=None):
         for bound in ("min", "max"):
             if getattr(row, bound) is not None:
                 typed.set(bound, _number(getattr(row, bound)))
-    _insert_in_order(root, _unit_definitions({v.unit for v in variables if v.type == "Real"}))
+    insert_in_order(root, _unit_definitions({v.unit for v in variables if v.type == "Real"}))
 
     old = root.find("ModelStructure")
     root.remove(old)

@@ -8,6 +8,7 @@ script's source again at every fmi2Instantiate; a script that only binds an
 existing class creates nothing new each time, so instances cost no memory that
 outlives them.
 """
+import platform
 import py_compile
 import sys
 import sysconfig
@@ -16,9 +17,10 @@ import zipfile
 from pathlib import Path
 
 from fmpy.validation import validate_fmu
+from lxml import etree
 from pythonfmu import FmuBuilder
 
-from .model_description import complete
+from .model_description import insert_in_order, complete
 
 #: FMI capability flags every project FMU declares: it runs without an external
 #: tool, and get/set/serialize of the FMU state cover its whole internal state.
@@ -38,6 +40,31 @@ def _bytecode(name, source, work):
     return cached.read_bytes()
 
 
+def requirement(name):
+    """What a host needs to run the pythonfmu FMU ``name``, in one sentence (its log line and its description)."""
+    needed = ".".join(map(str, PYTHON_REQUIRED))
+    return (f"{name}.fmu is a pythonfmu FMU: it runs inside a host process with CPython {needed} or newer and "
+            f"numpy (built with CPython {platform.python_version()}, whose compiled step loops it ships)")
+
+
+def _state_requirement(xml_bytes, name):
+    """The model description with its requirement stated: in ``description`` and as a vendor annotation
+    (``python``, ``packages``, and for a host without Python what to preload)."""
+    root = etree.fromstring(xml_bytes)
+    root.set("description", f"{root.get('description', '').rstrip('.')}. {requirement(name)}.")
+    annotations = root.find("VendorAnnotations")
+    if annotations is None:
+        annotations = etree.Element("VendorAnnotations")
+        insert_in_order(root, annotations)
+    tool = etree.SubElement(annotations, "Tool", name="hypersonic-cosim")
+    etree.SubElement(tool, "Requires", python=".".join(map(str, PYTHON_REQUIRED)) + "+",
+                     built=platform.python_version(), packages="numpy",
+                     nonPythonHost=f"preload {sysconfig.get_config_var('INSTSONAME') or 'libpython'} and set "
+                                   f"PYTHONHOME and PYTHONPATH to an environment with numpy: hypersonic-cosim "
+                                   f"host-env prints them")
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8")
+
+
 def _complete_archive(fmu, variables):
     """Replace modelDescription.xml in the archive ``fmu`` (zip entries cannot be replaced in place) and add the
     byte code of every Python module it runs from source.
@@ -54,7 +81,7 @@ def _complete_archive(fmu, variables):
     with zipfile.ZipFile(staging, "w", zipfile.ZIP_DEFLATED) as target, tempfile.TemporaryDirectory() as work:
         for info, data in entries:
             if info.filename == "modelDescription.xml":
-                data = complete(data, variables)
+                data = _state_requirement(complete(data, variables), fmu.stem)
             target.writestr(info.filename, data)
             folder, _, module = info.filename.rpartition("/")
             if (info.filename.startswith("resources/") and module.endswith(".py")
@@ -72,8 +99,16 @@ def check_exposed(name, missing):
                             f"variable table")
 
 
+#: the oldest CPython the FMUs' packages run on (pyproject.toml's requires-python; a test holds them together)
+PYTHON_REQUIRED = (3, 11)
+
 SCRIPT = '''"""pythonfmu script of the {name} FMU, written by hypersonic_cosim.builder.package."""
-from {package}.fmi.slave import hold_script_globals
+import sys
+
+if sys.version_info < {required!r}:  # said in every host's log (standard error), then refused (fmi2Fatal)
+    sys.stderr.write("{requirement}; this host runs CPython " + sys.version.split()[0] + "\\n")
+    raise RuntimeError("{requirement}; this host runs CPython " + sys.version.split()[0])
+from {package}.fmi.slave import hold_script_globals  # noqa: E402
 
 hold_script_globals(globals())
 {body}
@@ -92,7 +127,8 @@ def build_fmu(name, package, body, project_files, variables, destination):
     destination.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="fmu_script_") as work:
         script = Path(work) / f"{name}_fmu.py"  # the FMU's top-level module: unique among the project's FMUs
-        script.write_text(SCRIPT.format(name=name, package=package, body=body))
+        script.write_text(SCRIPT.format(name=name, package=package, body=body, required=PYTHON_REQUIRED,
+                                        requirement=requirement(name)))
         # pythonfmu imports the script (and so the FMU's package) to read the class before it copies the
         # project files: the shipped folder of the package is importable under the FMU's name meanwhile
         shipped = [str(Path(p).parent) for p in project_files if Path(p).name == package]
