@@ -40,6 +40,7 @@ nav:
   - Quick start: quickstart.md
   - FMUs:
       - Plant: fmus/plant.md
+      - Native FMUs (C, Windows): fmus/native.md
       - Native plant: fmus/native-plant.md
       - Controller: fmus/controller.md
       - Reference generator: fmus/reference.md
