@@ -20,7 +20,7 @@ from fmpy.validation import validate_fmu
 from lxml import etree
 from pythonfmu import FmuBuilder
 
-from .model_description import insert_in_order, complete
+from .model_description import complete, insert_in_order
 
 #: FMI capability flags every project FMU declares: it runs without an external
 #: tool, and get/set/serialize of the FMU state cover its whole internal state.
