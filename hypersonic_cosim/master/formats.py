@@ -14,15 +14,16 @@ class ResultFormat(NamedTuple):
     writer: str   #: the recorder class in hypersonic_cosim.master.results
     reader: str   #: the reading function in hypersonic_cosim.master.results
     signals: str  #: the function in hypersonic_cosim.master.results reading the signals' units and descriptions
+    value_bytes: int  #: what a value takes in the file at most (8 bytes of float64; CSV: repr's digits and a comma)
 
 
 FORMATS = (
     ResultFormat("arrow", ".arrows", "Arrow IPC stream with units and descriptions (default)", "ArrowStreamWriter",
-                 "_read_arrow", "_signals_arrow"),
+                 "_read_arrow", "_signals_arrow", 8),
     ResultFormat("csv", ".csv", "CSV, the FMI cross-check layout (names only)", "CsvWriter", "_read_csv",
-                 "_signals_csv"),
+                 "_signals_csv", 25),
     ResultFormat("csv-units", ".units.csv", "CSV with rows of units, causalities and descriptions under the names",
-                 "UnitCsvWriter", "_read_unit_csv", "_signals_unit_csv"),
+                 "UnitCsvWriter", "_read_unit_csv", "_signals_unit_csv", 25),
 )
 DEFAULT = FORMATS[0]
 

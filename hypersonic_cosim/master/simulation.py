@@ -31,6 +31,7 @@ error or fatal raises :class:`CoSimulationError` quoting the FMU's logged
 reason; rows already recorded are kept.
 """
 import math
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -38,6 +39,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import formats
 from .checks import check_connectors, driven_inputs, parameter_values, split_name, typed_value
 from .errors import CoSimulationError, SystemDescriptionError, one_line
 from .fmu import FmuInstance
@@ -355,6 +357,31 @@ def _record_every(output_interval, step_size):
     return _whole_steps(interval, step_size, "output interval")
 
 
+def _size(count):
+    return f"{count / 1e9:.3g} GB" if count >= 1e9 else f"{count / 1e6:.3g} MB"
+
+
+def _check_room(rows, columns, output_file, output_format, in_memory):
+    """Refuse, before any FMU loads, a run whose results cannot fit: in memory (the array is made whole) or
+    on the results file's disk (at the format's largest bytes a value), naming the sizes and what to change."""
+    advice = "record fewer signals (outputs), a longer output interval or a shorter run"
+    if in_memory:
+        needed, available = rows * columns * 8, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        if needed > available:
+            raise SystemDescriptionError(f"the results would take {_size(needed)} of memory ({rows} rows x "
+                                         f"{columns} values), more than this machine's {_size(available)}: {advice}")
+    if output_file is not None:
+        try:
+            record = formats.of_path(output_file) if output_format is None else formats.named(output_format)
+        except ValueError as error:
+            raise SystemDescriptionError(f"output file {str(output_file)!r}: {error}") from None
+        needed = rows * columns * record.value_bytes
+        free = shutil.disk_usage(Path(output_file).resolve().parent).free
+        if needed > free:
+            raise SystemDescriptionError(f"the results would take up to {_size(needed)} ({rows} rows x {columns} "
+                                         f"values), and {Path(output_file).parent} has {_size(free)} free: {advice}")
+
+
 def simulate_ssp(system, start_time=None, stop_time=None, step_size=None, output_interval=None, outputs=None,
                  parameters=None, algorithm="gauss-seidel", output_file=None, output_format=None, progress=None,
                  in_memory=True):
@@ -393,8 +420,10 @@ def simulate_ssp(system, start_time=None, stop_time=None, step_size=None, output
         names = [sim.signals[i] for i in selection]
         if len(selection) == len(sim.signals):
             selection = None  # all of them, in order: no gather per row
+        rows = 2 + sim.steps // every
+        _check_room(rows, len(names) + 1, output_file, output_format, in_memory)
         sim.initialize()  # every option checked: only now is any FMU loaded
-        memory = MemoryRecorder(names, 2 + sim.steps // every) if in_memory else None
+        memory = MemoryRecorder(names, rows) if in_memory else None
         recorders = [memory] if in_memory else []
         try:
             if output_file is not None:
