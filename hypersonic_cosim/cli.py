@@ -60,8 +60,8 @@ class _Interruption:
     folder is removed. Only a third Ctrl-C raises at once (an FMU that hangs).
     """
 
-    def __init__(self):
-        self.requested = False
+    def __init__(self, requested=False):
+        self.requested = requested  #: a Ctrl-C noted before this handler (hypersonic_cosim.console)
         self._previous = signal.signal(signal.SIGINT, self._handle)
 
     def _handle(self, signum, frame):
@@ -339,7 +339,7 @@ def _montecarlo(args):
     return montecarlo(args)
 
 
-def main(argv=None):
+def main(argv=None, interrupted=False):
     """The command line; returns the exit code (every outcome, --help and refused options included).
 
     Ctrl-C is noted, not raised, from the first line on: a KeyboardInterrupt raised inside the import of a
@@ -347,7 +347,7 @@ def main(argv=None):
     optional. ``run`` takes the note between steps; the other commands get Python's KeyboardInterrupt back
     once everything is imported.
     """
-    interruption = _Interruption()
+    interruption = _Interruption(interrupted)
     try:
         try:
             args = _parser().parse_args(argv)
@@ -377,10 +377,11 @@ def main(argv=None):
         interruption.restore()
 
 
-def console():
-    """The ``hypersonic-cosim`` executable: :func:`main`, then Ctrl-C ignored while the process exits (a late
-    one would otherwise end it by SIGINT after its one line was printed, or interrupt the clean-up)."""
-    code = main()
+def console(interrupted=False):
+    """The ``hypersonic-cosim`` executable (through :mod:`hypersonic_cosim.console`): :func:`main`, then Ctrl-C
+    ignored while the process exits (a late one would otherwise end it by SIGINT after its one line was
+    printed, or interrupt the clean-up). ``interrupted``: a Ctrl-C came while this module was imported."""
+    code = main(interrupted=interrupted)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.exit(code)
 

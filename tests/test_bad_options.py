@@ -164,7 +164,7 @@ EXPORT = [
     ('model_name = "MassesController"', 'model_name = "class"', "model_name: 'class' is a Python keyword"),
     ('model_name = "MassesController"', 'model_name = "None"', "model_name: 'None' is a Python keyword"),
     ('model_name = "MassesController"', 'model_name = "match"', "model_name: 'match' is a Python keyword"),
-    ('model_name = "MassesController"', 'model_name = "tomllib"', "model_name: 'tomllib' is a name"),
+    ('model_name = "MassesController"', 'model_name = "sys"', "model_name: 'sys' is a name"),
     ('model_name = "MassesController"', 'model_name = "DESCRIPTION"', "model_name: 'DESCRIPTION' is a name"),
     ('model_name = "MassesController"', 'model_name = "controller_slave"', "model_name: 'controller_slave'"),
     ('model_name = "MassesController"', 'model_name = "print"', "model_name: 'print' is a name"),

@@ -55,9 +55,10 @@ def _top_level_modules(fmu):
 def test_fmus_share_no_module_name_but_pythonfmus_own(built_fmus):
     """pythonfmu FMUs in one interpreter share sys.modules: only pythonfmu's runtime (same version in all) is
     common; each model's package (with its own copy of the FMI runtime as <package>.fmi) and adapter module
-    are its own. The native plant carries no Python at all."""
+    are its own. The native FMUs carry no Python at all."""
     modules = {name: _top_level_modules(path) for name, path in built_fmus.items()}
-    assert modules.pop("HypersonicPlantNative.fmu") == set()
+    native = [name for name in modules if name.removesuffix(".fmu").endswith("Native")]
+    assert "HypersonicPlantNative.fmu" in native and [modules.pop(name) for name in native] == [set()] * len(native)
     assert modules["HypersonicPlant.fmu"] == {"pythonfmu", "fmu_plant", "HypersonicPlant_fmu"}
     assert modules["AdaptiveSlidingController.fmu"] == {"pythonfmu", "fmu_controller", "AdaptiveSlidingController_fmu"}
     assert modules["ReferenceGenerator.fmu"] == {"pythonfmu", "fmu_reference", "ReferenceGenerator_fmu"}

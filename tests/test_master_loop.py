@@ -144,6 +144,7 @@ def test_the_master_steps_in_its_compiled_loop_with_python_only_per_block(built_
     with CoSimulation(system, stop_time=5.0) as sim:
         one_block = _master_calls(sim, BLOCK_ROWS)
         three_blocks = _master_calls(sim, 3 * BLOCK_ROWS)
-    assert one_block == ["advance", "record"], one_block
-    assert three_blocks == ["advance"] + ["record"] * 3, three_blocks
+    # once a call: advance and its state check (_require); once a block: record
+    assert one_block == ["advance", "_require", "record"], one_block
+    assert three_blocks == ["advance", "_require"] + ["record"] * 3, three_blocks
     assert math.isclose(sim.time, 4.0)

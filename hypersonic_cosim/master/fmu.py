@@ -150,8 +150,11 @@ class FmuInstance:
                                          f"temporary folder (only plain ASCII paths without % # ? work): set "
                                          f"TMPDIR to such a folder")
         self.label = label
-        try:
-            self.unzipdir = Path(extract(str(archive), unzipdir=str(unzipdir)))
+        binaries = f"binaries/{platform}/"
+        try:  # what running needs: no sources, documentation or other platforms' binaries (a source FMU's C
+            # and its win64 DLL are most of its bytes)
+            self.unzipdir = Path(extract(str(archive), unzipdir=str(unzipdir), include=lambda entry: (
+                not entry.startswith(("sources/", "documentation/", "binaries/")) or entry.startswith(binaries))))
         except ARCHIVE_ERRORS as error:
             raise SystemDescriptionError(f"{label}: cannot be unpacked: {one_line(error)}") from None
         library = f"binaries/{platform}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"

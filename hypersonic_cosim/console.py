@@ -1,0 +1,12 @@
+"""The ``hypersonic-cosim`` executable's entry: a Ctrl-C is noted from its first line, before the command line's
+modules are imported (a KeyboardInterrupt there would be a traceback, or an ImportError inside a C
+extension's import); :func:`hypersonic_cosim.cli.console` then takes the note over."""
+import signal
+
+_NOTED = []
+signal.signal(signal.SIGINT, lambda signum, frame: _NOTED.append(signum))
+
+
+def console():
+    from .cli import console as command_line
+    command_line(interrupted=bool(_NOTED))
