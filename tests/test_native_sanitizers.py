@@ -9,26 +9,20 @@ import os
 import shutil
 import subprocess
 import zipfile
-from pathlib import Path
 
-import fmpy
 import pytest
 from fmpy import read_model_description
 from fmpy.model_description import read_build_description
-from lxml import etree
 
-from hypersonic_cosim.builder.native_system import native_ssd
-from hypersonic_cosim.builder.systems import SSP
+from native_loop import FMI_HEADERS, HOSTS, NATIVES, wiring
 
-HOST = Path(__file__).resolve().parent / "native_host" / "loop_host.c"
-FMI_HEADERS = Path(fmpy.__file__).parent / "c-code"
+HOST = HOSTS / "loop_host.c"
 SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g", "-O1"]
 WARNINGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
 ENVIRONMENT = {"ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:abort_on_error=0:detect_stack_use_after_return=1",
                "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1"}
 #: what the sanitizers print when they find something
 REPORTS = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:", "SUMMARY: UndefinedBehaviorSanitizer")
-NATIVES = ("HypersonicPlantNative", "ReferenceGeneratorNative", "AdaptiveSlidingControllerNative")
 STEP, STEPS, CYCLES = 1e-3, 10_000, 100
 
 
@@ -67,25 +61,10 @@ def sanitized(built_fmus, tmp_path_factory):
     return libraries, host
 
 
-def _wiring(models):
-    """The host's FMU arguments and wires of the all-native HypersonicLoop, restricted to the FMUs of ``models``."""
-    root = etree.fromstring(native_ssd(SSP / "HypersonicLoop" / "SystemStructure.ssd", "Sanitized", NATIVES))
-    component = {c.get("name"): Path(c.get("source")).stem for c in root.iter("{*}Component")}
-    index = {model: k for k, model in enumerate(models)}
-    references = {model: vr for model, (_, _, vr) in models.items()}
-    wires = []
-    for c in root.iter("{*}Connection"):
-        start, end = component[c.get("startElement")], component[c.get("endElement")]
-        if start in index and end in index:
-            wires.append(f"{index[end]}:{references[end][c.get('endConnector')]}<"
-                         f"{index[start]}:{references[start][c.get('startConnector')]}")
-    return wires
-
-
 def _run(host, libraries, leak=False):
     arguments = [str(a) for library, guid, _ in libraries.values() for a in (library, guid)]
     command = [str(host), repr(STEP), str(STEPS), str(CYCLES), "1" if leak else "0", str(len(libraries)),
-               *arguments, *_wiring(libraries)]
+               *arguments, *wiring(libraries)]
     return subprocess.run(command, capture_output=True, text=True, timeout=900, env={**os.environ, **ENVIRONMENT})
 
 

@@ -14,19 +14,7 @@
 #include <string.h>
 #include "fmi2Functions.h"
 
-#ifdef _WIN32
-#include <windows.h>
-typedef HMODULE library;
-static library open_library(const char *path) { return LoadLibraryA(path); }
-static void *symbol(library l, const char *name) { return (void *)(size_t)GetProcAddress(l, name); }
-static void close_library(library l) { FreeLibrary(l); }
-#else
-#include <dlfcn.h>
-typedef void *library;
-static library open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *symbol(library l, const char *name) { return dlsym(l, name); }
-static void close_library(library l) { dlclose(l); }
-#endif
+#include "library.h"
 
 #define MAX_VARIABLES 64
 #define LINE 4096

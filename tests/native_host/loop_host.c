@@ -16,14 +16,14 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <dlfcn.h>
+#include "library.h"
 #include "fmi2Functions.h"
 
 #define MAX_FMUS 8
 #define MAX_WIRES 64
 
 typedef struct {
-    void *library;
+    library library;
     const char *path, *guid;
     fmi2Component c;
     fmi2InstantiateTYPE *instantiate;
@@ -61,7 +61,7 @@ static void logger(fmi2ComponentEnvironment environment, fmi2String name, fmi2St
 static const fmi2CallbackFunctions CALLBACKS = {logger, calloc, free, NULL, NULL};
 
 static void *load(fmu *f, const char *name, int *missing) {
-    void *address = dlsym(f->library, name);
+    void *address = symbol(f->library, name);
     if (address == NULL) {
         fprintf(stderr, "loop_host: %s not exported by %s\n", name, f->path);
         *missing = 1;
@@ -73,8 +73,8 @@ static int open_fmu(fmu *f, const char *path, const char *guid) {
     int missing = 0;
     f->path = path;
     f->guid = guid;
-    f->library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (f->library == NULL) { fprintf(stderr, "loop_host: cannot load %s: %s\n", path, dlerror()); return -1; }
+    f->library = open_library(path);
+    if (f->library == NULL) { fprintf(stderr, "loop_host: cannot load %s: %s\n", path, library_error()); return -1; }
 #define LOAD(FIELD, NAME) *(void **)(&f->FIELD) = load(f, NAME, &missing)
     LOAD(instantiate, "fmi2Instantiate");
     LOAD(free_instance, "fmi2FreeInstance");
