@@ -5,9 +5,13 @@ reason, not a dead test run. libcosim, Ecos and fmu-manipulation-toolbox's conta
 masters (each FMU steps on the values of the previous communication point): against our master in
 Jacobi mode the difference vanishes; against our default Gauss-Seidel order it is the one-step delay
 of the command. docs/interoperability.md has the same comparison over the full 60 s.
+
+The all-native loop (HypersonicLoopAllNative.ssp: C FMUs, no Python) runs in the same hosts with nothing set
+(`env -i`), where every pythonfmu FMU crashes the non-Python hosts, and fmpy runs each of its FMUs alone.
 """
 import csv
 import os
+import signal
 import subprocess
 
 import numpy as np
@@ -20,7 +24,19 @@ from hypersonic_cosim.master.host_environment import host_environment
 
 STOP = 2.0
 NATIVE = "HypersonicPlantNative.fmu"
-FMUS = ["HypersonicPlant.fmu", "AdaptiveSlidingController.fmu", "ReferenceGenerator.fmu", NATIVE]
+#: every FMU the build makes, pythonfmu and native (a test checks that none is missing)
+FMUS = ["HypersonicPlant.fmu", "AdaptiveSlidingController.fmu", "ReferenceGenerator.fmu", "CoupledMasses.fmu",
+        "MassesController.fmu", NATIVE, "AdaptiveSlidingControllerNative.fmu", "ReferenceGeneratorNative.fmu",
+        "MassesControllerNative.fmu"]
+#: the all-native loop's FMUs, as its SSD's components run them
+ALL_NATIVE = ["ReferenceGeneratorNative.fmu", "AdaptiveSlidingControllerNative.fmu", NATIVE]
+#: the all-native loop against the pythonfmu loop in our master (tests/test_native_system.py's bound)
+LOOP_AGREEMENT = 1e-12
+
+
+def _run_both_orders(system):
+    return {algorithm: simulate_ssp(system, stop_time=STOP, algorithm=algorithm)
+            for algorithm in ("gauss-seidel", "jacobi")}
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +46,18 @@ def system(built_fmus):
 
 @pytest.fixture(scope="module")
 def ours(system):
-    return {algorithm: simulate_ssp(system, stop_time=STOP, algorithm=algorithm)
-            for algorithm in ("gauss-seidel", "jacobi")}
+    return _run_both_orders(system)
+
+
+@pytest.fixture(scope="module")
+def native_system(built_fmus):
+    return built_fmus[NATIVE].with_name("HypersonicLoopAllNative.ssp")
+
+
+@pytest.fixture(scope="module")
+def native_ours(native_system):
+    """Our master's all-native runs, the reference of every other host's run of the all-native loop."""
+    return _run_both_orders(native_system)
 
 
 def _needs(module):
@@ -63,6 +89,10 @@ def test_fmpy_command_line_info_validate_simulate(built_fmus, tmp_path, name):
     assert len(rows) == 502 and all(v not in ("nan", "inf") for v in rows[-1])
 
 
+def test_every_built_fmu_is_validated_and_checked(built_fmus):
+    assert sorted(FMUS) == sorted(built_fmus)
+
+
 @pytest.mark.parametrize("name", FMUS)
 def test_fmutool_check(built_fmus, name):
     _needs("fmu_manipulation_toolbox")
@@ -72,6 +102,7 @@ def test_fmutool_check(built_fmus, name):
     assert done.returncode == 0, output
     assert "This FMU seems to be compliant with FMI-2.0." in output
     assert "No semantic error against the FMI-2 standard." in output
+    assert not [line for line in output.splitlines() if line.startswith(("WARNING", "ERROR"))], output
 
 
 def test_container_fmu_of_the_closed_loop_simulated_by_fmpy(system, built_fmus, ours, tmp_path):
@@ -151,8 +182,8 @@ def test_libcosim_runs_the_native_plant_with_no_python_environment(built_fmus, t
 
 
 def test_ecos_command_line_runs_the_native_plant_with_no_python_environment(built_fmus, tmp_path):
-    """The ``ecos`` CLI on the native plant alone (its start values as inputs: the trim) with the bare
-    environment, where every pythonfmu FMU crashes it (test above): it holds the trim, to the CSV's 6 decimals."""
+    """The ``ecos`` CLI on the native plant alone (its start values as inputs: the trim) under `env -i`, where
+    every pythonfmu FMU crashes it (tests above): it holds the trim, to the CSV's 6 decimals."""
     _needs("ecospy")
     point, _ = PlantConfiguration().start()
     names = ["V", "h", "alpha"]
@@ -160,3 +191,83 @@ def test_ecos_command_line_runs_the_native_plant_with_no_python_environment(buil
     expected = _python_plant(point.inputs, names)
     assert len(times) == round(STOP / hosts.SAMPLE)
     assert all(np.max(np.abs(theirs[n] - expected[n])) <= 5e-7 for n in names)
+
+
+def _check_six_decimals(times, theirs, ours):
+    """Equal to our Jacobi run to the 6 decimals of Ecos' CSV, for the four signals, every 0.1 s."""
+    assert set(theirs) == set(hosts.SIGNALS)
+    assert all(d <= 5e-7 for d in hosts.differences(times, theirs, ours["jacobi"]).values())
+    assert hosts.differences(times, theirs, ours["gauss-seidel"])["plant.h"] > 1e-4  # the ordering shows
+    assert len(times) == round(STOP / hosts.SAMPLE) and times[-1] == pytest.approx(STOP)
+
+
+def test_our_master_runs_the_all_native_loop_as_the_pythonfmu_loop(native_ours, ours):
+    for algorithm, native in native_ours.items():
+        assert native.dtype.names == ours[algorithm].dtype.names and len(native) == round(STOP / 1e-3) + 1
+        for name in native.dtype.names:
+            reference = ours[algorithm][name]
+            assert np.max(np.abs(native[name] - reference)) <= LOOP_AGREEMENT * np.max(np.abs(reference)), name
+
+
+def test_libcosim_runs_the_all_native_ssp(native_system, native_ours):
+    _needs("libcosimpy")
+    # its nanosecond clock's step sizes, as for the pythonfmu loop
+    _check_jacobi_match(*hosts.run_libcosim(native_system, STOP), native_ours, relative=1e-10)
+
+
+def test_ecos_command_line_runs_the_all_native_ssp_with_nothing_set(native_system, native_ours, system, tmp_path):
+    """`env -i`: no LD_PRELOAD, PYTHONHOME, PYTHONPATH, not even PATH or TMPDIR; the pythonfmu loop crashes there."""
+    _needs("ecospy")
+    assert hosts.NOTHING == {}
+    (tmp_path / "python").mkdir()
+    crashed = hosts.run_ecos(hosts.ecos_command(system, STOP), tmp_path / "python", hosts.NOTHING)
+    assert crashed.returncode == -signal.SIGSEGV  # `undefined symbol: _Py_NoneStruct`, then exit 139 in a shell
+    _check_six_decimals(*hosts.run_ecos_cli(native_system, STOP, tmp_path, hosts.NOTHING), native_ours)
+
+
+def test_container_of_the_native_fmus_run_by_the_ecos_command_line_with_nothing_set(native_system, built_fmus,
+                                                                                    native_ours, tmp_path):
+    _needs("fmu_manipulation_toolbox")
+    _needs("ecospy")
+    fmus = [built_fmus[name] for name in ALL_NATIVE]
+    _check_six_decimals(*hosts.run_container_ecos_cli(native_system, fmus, STOP, tmp_path), native_ours)
+    # the same container in fmpy: our Jacobi run to the bit
+    (tmp_path / "fmpy").mkdir()
+    _check_jacobi_match(*hosts.run_container(native_system, fmus, STOP, tmp_path / "fmpy"), native_ours)
+
+
+def _relative(theirs, ours):
+    """{name: largest |difference| / largest |ours|} over the rows."""
+    return {n: float(np.max(np.abs(theirs[n] - ours[n])) / max(np.max(np.abs(ours[n])), 1e-300)) for n in theirs}
+
+
+def test_fmpy_simulates_the_native_reference_generator_alone_as_in_the_loop(native_system, native_ours, tmp_path):
+    loop = native_ours["gauss-seidel"]
+    alone = hosts.run_fmpy_alone(native_system, "reference", loop, STOP, tmp_path)
+    assert len(alone) == 9 and all(len(v) == len(loop) for v in alone.values())
+    assert all(d == 0.0 for d in _relative(alone, {n: loop[f"reference.{n}"] for n in alone}).values())
+
+
+def test_fmpy_simulates_the_native_plant_alone_on_the_loops_commands(native_system, native_ours, tmp_path):
+    """Its inputs the commands our master passed it (the controller's outputs of t_k): the loop's trajectory, to
+    rounding level: fmpy steps by (k+1) h - k h, which differs from h = 1 ms in the last bit (as libcosim)."""
+    loop = native_ours["gauss-seidel"]
+    alone = hosts.run_fmpy_alone(native_system, "plant", loop, STOP, tmp_path)
+    assert {"h", "V", "alpha", "delta_e_actual"} <= set(alone)
+    assert max(_relative(alone, {n: loop[f"plant.{n}"] for n in alone}).values()) <= 1e-12
+    assert np.ptp(loop["plant.h"]) > 0.1  # the commands moved it
+
+
+def test_fmpy_simulates_the_native_controller_alone_as_its_pythonfmu_twin(native_system, native_ours, built_fmus,
+                                                                         tmp_path):
+    """Its inputs the loop's (the plant's and the reference's outputs of t_k). fmpy records the outputs after the
+    step on the inputs it held, with the stepped weights and rate limiter, which no row of the loop holds but the
+    first (the outputs of initialization): the rest against the pythonfmu controller (the Python oracle) in fmpy
+    on the same inputs, to the bit."""
+    loop = native_ours["gauss-seidel"]
+    alone = hosts.run_fmpy_alone(native_system, "controller", loop, STOP, tmp_path)
+    assert all(value[0] == loop[f"controller.{n}"][0] for n, value in alone.items())
+    twin = hosts.run_fmpy_alone(native_system, "controller", loop, STOP, tmp_path,
+                                fmu=built_fmus["AdaptiveSlidingController.fmu"])
+    assert set(alone) == set(twin) and {"beta_c", "delta_e", "f_a_h", "mu_a"} <= set(alone)
+    assert all(d == 0.0 for d in _relative(alone, twin).values())

@@ -3,7 +3,8 @@
 Each ``run_*`` returns ``(times, {signal: values})`` sampled every 0.1 s from 0.1 s to ``stop`` for the
 signals ``plant.h``, ``plant.V``, ``controller.beta_c``, ``controller.delta_e``. Used by the tests
 (tests/test_interop.py, on 2 s) and by ``python -m hypersonic_cosim.interop.matrix`` (docs/interoperability.md,
-on 60 s).
+on 60 s). A system of native FMUs (HypersonicLoopAllNative.ssp) needs nothing from its host: its runs under
+``NOTHING`` (what `env -i` leaves) show it.
 """
 import csv
 import json
@@ -102,13 +103,14 @@ def run_ecospy(system, stop, folder, environment=None):
 
 
 def proxied(system, destination):
-    """A copy of the .ssp whose plant runs out of process in Ecos' proxyfmu server."""
+    """A copy of the .ssp whose plant (HypersonicPlant.fmu or HypersonicPlantNative.fmu) runs out of process in
+    Ecos' proxyfmu server."""
     with zipfile.ZipFile(system) as source, zipfile.ZipFile(destination, "w") as target:
         for entry in source.infolist():
             data = source.read(entry)
             if entry.filename == "SystemStructure.ssd":
-                data = data.replace(b'source="resources/HypersonicPlant.fmu"',
-                                    b'source="proxyfmu://localhost?file=resources/HypersonicPlant.fmu"')
+                data = data.replace(b'source="resources/HypersonicPlant',
+                                    b'source="proxyfmu://localhost?file=resources/HypersonicPlant')
             target.writestr(entry, data)
     return destination
 
@@ -122,8 +124,12 @@ def ecos_binaries():
     return binaries
 
 
+#: the environment of `env -i`: not a variable set (a native FMU needs no LD_PRELOAD, PYTHONHOME, PATH, TMPDIR)
+NOTHING = {}
+
+
 def bare_environment(folder, **extra):
-    """What `env -i` leaves, plus ``extra``: a non-Python host sees no virtual environment."""
+    """PATH, TMPDIR and HOME only, plus ``extra``: a non-Python host sees no virtual environment."""
     return {"PATH": "/usr/bin:/bin", "TMPDIR": str(folder), "HOME": str(folder), **extra}
 
 
@@ -132,10 +138,18 @@ def ecos_command(system, stop):
             "--stopTime", repr(stop + 5e-4), "--parameterSet", "PaperScenario", "--noParallel"]
 
 
-def run_ecos_cli(system, stop, folder):
-    """The ``ecos`` command-line tool with the host environment; it writes 6 decimals to <stem>.csv."""
-    return _ecos_samples(ecos_command(system, stop), folder, system, bare_environment(folder, **host_environment()),
-                         {s: s.replace(".", "::") + "[REAL]" for s in ("plant.h", "plant.V")})
+#: the compared signals in Ecos' CSV: the commands are the plant's inputs, the commands it held (as with ecospy)
+ECOS_COLUMNS = {"plant.h": "plant::h[REAL]", "plant.V": "plant::V[REAL]", "controller.beta_c": "plant::beta_c[REAL]",
+                "controller.delta_e": "plant::delta_e[REAL]"}
+
+
+def run_ecos_cli(system, stop, folder, environment=None):
+    """The ``ecos`` command-line tool on the .ssp in ``folder``; it writes 6 decimals to <stem>.csv. ``environment``
+    None: the bare one with the host environment (what pythonfmu FMUs need); :data:`NOTHING`: `env -i`'s, where Ecos
+    unpacks the .ssp into /tmp (no TMPDIR) and leaves it there: removed after the run."""
+    if environment is None:
+        environment = bare_environment(folder, **host_environment())
+    return _ecos_samples(ecos_command(system, stop), folder, system, environment, ECOS_COLUMNS)
 
 
 LIBCOSIM_FMU = r"""
@@ -171,17 +185,28 @@ def run_libcosim_fmu(fmu, stop, inputs, names, folder):
 
 
 def run_ecos_cli_fmu(fmu, stop, folder, names):
-    """The ``ecos`` command line on one FMU alone (1 ms steps, start values as inputs) with the bare
-    environment (no LD_PRELOAD, PYTHONHOME, PYTHONPATH): the values of ``names`` (6 decimals) every 0.1 s."""
+    """The ``ecos`` command line on one FMU alone (1 ms steps, start values as inputs) under `env -i`
+    (:data:`NOTHING` set): the values of ``names`` (6 decimals) every 0.1 s."""
     command = [str(ecos_binaries() / "ecos"), "simulate", "--path", str(fmu), "--stepSize", "0.001",
                "--stopTime", repr(stop + 5e-4), "--noParallel"]
-    return _ecos_samples(command, folder, fmu, bare_environment(folder), {n: f"instance::{n}[REAL]" for n in names})
+    return _ecos_samples(command, folder, fmu, NOTHING, {n: f"instance::{n}[REAL]" for n in names})
+
+
+def run_ecos(command, folder, environment):
+    """The finished ``ecos`` ``command`` run in ``folder`` with ``environment`` (its CompletedProcess)."""
+    # without TMPDIR Ecos unpacks an .ssp into /tmp/ecos_ssp_<uuid> and leaves it: remove the ones of this run
+    before = set() if "TMPDIR" in environment else set(Path("/tmp").glob("ecos_ssp_*"))
+    try:
+        return subprocess.run(command, capture_output=True, text=True, timeout=3600, cwd=folder, env=environment)
+    finally:
+        for left in set() if "TMPDIR" in environment else set(Path("/tmp").glob("ecos_ssp_*")) - before:
+            shutil.rmtree(left, ignore_errors=True)
 
 
 def _ecos_samples(command, folder, source, environment, columns):
     """Run the ``ecos`` ``command`` in ``folder``; (times, {name: values}) of its CSV's ``columns`` {name: column}
     every 0.1 s (Ecos writes <stem of source>.csv, 6 decimals)."""
-    done = subprocess.run(command, capture_output=True, text=True, timeout=3600, cwd=folder, env=environment)
+    done = run_ecos(command, folder, environment)
     if done.returncode != 0:
         raise RuntimeError(f"ecos exit {done.returncode}: {done.stdout[-2000:]} {done.stderr[-2000:]}")
     with (Path(folder) / f"{Path(source).stem}.csv").open() as handle:
@@ -201,8 +226,9 @@ def container_description(system):
     return "\n".join(lines) + "\n"
 
 
-def run_container(system, fmus, stop, folder):
-    """fmu-manipulation-toolbox's container FMU of the closed loop, simulated by fmpy."""
+def container(system, fmus, folder):
+    """fmu-manipulation-toolbox's container FMU ``<folder>/loop.fmu`` of the closed loop ``system``, whose
+    components run the FMUs ``fmus`` (the container has no parameter sets: the FMUs' start values apply)."""
     folder = Path(folder)
     for fmu in fmus:
         shutil.copy(fmu, folder / Path(fmu).name)
@@ -212,12 +238,70 @@ def run_container(system, fmus, stop, folder):
                            capture_output=True, text=True, timeout=600, cwd=folder)
     if build.returncode != 0 or not (folder / "loop.fmu").exists():
         raise RuntimeError(f"fmucontainer: {build.stdout[-2000:]} {build.stderr[-2000:]}")
+    return folder / "loop.fmu"
+
+
+def run_container(system, fmus, stop, folder):
+    """The container FMU of the closed loop (:func:`container`), simulated by fmpy."""
     return _json_line(python("""
 import json, sys, fmpy
 r = fmpy.simulate_fmu(sys.argv[1], stop_time=float(sys.argv[2]), output_interval=0.001)
 rows = r[::100][1:]  # every 0.1 s from 0.1 s
 print(json.dumps({n: rows[n].tolist() for n in r.dtype.names}))
-""", folder / "loop.fmu", stop))
+""", container(system, fmus, folder), stop))
+
+
+def run_container_ecos_cli(system, fmus, stop, folder):
+    """The container FMU of the closed loop (:func:`container`) run by the ``ecos`` command line under `env -i`
+    (:data:`NOTHING` set), in ``<folder>/ecos`` (its CSV, 6 decimals, would overwrite the container's loop.csv)."""
+    fmu = container(system, fmus, folder)
+    (Path(folder) / "ecos").mkdir()
+    return run_ecos_cli_fmu(fmu, stop, Path(folder) / "ecos", SIGNALS)
+
+
+FMPY_ALONE = r"""
+import json, sys
+import numpy as np
+import fmpy
+inputs = np.load(sys.argv[3]) if sys.argv[3] else None
+result = fmpy.simulate_fmu(sys.argv[1], stop_time=float(sys.argv[2]), step_size=1e-3, output_interval=1e-3,
+                           start_values=json.loads(sys.argv[4]), input=inputs, output=sys.argv[5].split(","))
+np.save(sys.argv[6], result)
+"""
+
+
+def run_fmpy_alone(system, component, recorded, stop, folder, fmu=None):
+    """``fmpy.simulate_fmu`` on the FMU of ``component`` of ``system`` (or on ``fmu``, its twin) alone, 1 ms steps,
+    its parameter bindings as start values and, as its inputs, the values ``recorded`` (a results array of
+    ``system``, every 1 ms) of the outputs connected to them: {output name: values every 1 ms} of its outputs that
+    ``recorded`` holds.
+
+    fmpy sets the inputs of t_k, steps to t_k+1 and records there, before it sets the next inputs: its row k+1
+    is a plant's state at t_k+1 (the system's row k+1), but a controller's outputs on the inputs of t_k with the
+    state after the step (its weights, its rate limiter's last command), which no row of a loop's results holds.
+    """
+    import numpy as np
+
+    description = read_system(system)
+    if fmu is None:
+        fmu = Path(folder) / Path(description.components[component].source).name
+        with zipfile.ZipFile(system) as archive:
+            fmu.write_bytes(archive.read(description.components[component].source))
+    feeds = {c.end[1]: ".".join(c.start) for c in description.connections if c.end[0] == component}
+    inputs = ""  # no input table: fmpy's argument None
+    if feeds:
+        table = np.zeros(len(recorded), dtype=[("time", float)] + [(name, float) for name in feeds])
+        table["time"] = recorded["time"]
+        for name, source in feeds.items():
+            table[name] = recorded[source]
+        inputs = Path(folder) / f"{component}_inputs.npy"
+        np.save(inputs, table)
+    outputs = [n.split(".", 1)[1] for n in recorded.dtype.names if n.startswith(f"{component}.")]
+    start = {p.name: p.value for p in description.components[component].parameters}
+    result = Path(folder) / f"{component}_fmpy.npy"
+    python(FMPY_ALONE, fmu, stop, inputs, json.dumps(start), ",".join(outputs), result)
+    ran = np.load(result)
+    return {name: ran[name] for name in outputs}
 
 
 def at(series, times, step=1e-3):
