@@ -40,7 +40,33 @@ typedef struct {
     fmi2CallbackFunctions callbacks;
     int debug[N_CATEGORIES];   /* debug messages of each category on */
     model_data *data;          /* MODEL.data_size bytes */
+#ifdef MODEL_CACHED
+    void *cache;               /* the model's cache slot (fmi2_model.h): NULL until the model fills it */
+#endif
 } instance;
+
+/* The cache slot passed to a cached model's computing calls, and its emptying where the model data changes
+ * under it (fmi2_model.h says where); nothing for a model without MODEL_CACHED. */
+#ifdef MODEL_CACHED
+#define CACHE(c) , &(c)->cache
+static void drop_cache(instance *c) {
+    model_cache_free(c->cache);
+    c->cache = NULL;
+}
+/* after a set of values (checked, so every reference is a variable's): a parameter changed, the cache is stale */
+static void values_set(instance *c, const fmi2ValueReference vr[], size_t nvr) {
+    size_t i;
+    for (i = 0; i < nvr; i++)
+        if (MODEL.causality[vr[i]] == MODEL_PARAMETER) {
+            drop_cache(c);
+            return;
+        }
+}
+#else
+#define CACHE(c)
+#define drop_cache(c) ((void)(c))
+#define values_set(c, vr, nvr) ((void)0)
+#endif
 
 /* ---- logging --------------------------------------------------------------------------------------------- */
 
@@ -101,6 +127,7 @@ static int wrong_size(instance *c, const char *function, size_t n, size_t expect
 }
 
 static void restart(instance *c) {
+    drop_cache(c);
     memset(c->data, 0, MODEL.data_size);
     c->state = INSTANTIATED;
     c->time = 0.0;
@@ -122,7 +149,7 @@ static fmi2Status get_value(instance *c, const char *function, fmi2ValueReferenc
                             double *value) {
     char reason[MODEL_REASON];
     if (not_of_type(c, function, vr, type)) return fmi2Error;
-    if (model_get_real(c->data, vr, value, reason) != 0) return refuse(c, function, "%s", reason);
+    if (model_get_real(c->data, vr, value, reason CACHE(c)) != 0) return refuse(c, function, "%s", reason);
     return fmi2OK;
 }
 
@@ -199,6 +226,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component component) {
     instance *c = component;
     if (c == NULL) return;
+    drop_cache(c);
     free(c->data);
     free(c->name);
     free(c);
@@ -239,7 +267,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component component) {
     instance *c = component;
     char reason[MODEL_REASON];
     if (out_of_sequence(c, "fmi2EnterInitializationMode", INSTANTIATED)) return fmi2Error;
-    if (model_enter_initialization(c->data, reason) != 0) {
+    if (model_enter_initialization(c->data, reason CACHE(c)) != 0) {
         c->state = ERROR;
         return refuse(c, "fmi2EnterInitializationMode", "%s", reason);
     }
@@ -251,7 +279,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component component) {
     instance *c = component;
     char reason[MODEL_REASON];
     if (out_of_sequence(c, "fmi2ExitInitializationMode", INITIALIZATION)) return fmi2Error;
-    if (model_exit_initialization(c->data, reason) != 0) {  /* parameters set in initialization mode */
+    if (model_exit_initialization(c->data, reason CACHE(c)) != 0) {  /* parameters set in initialization mode */
         c->state = ERROR;
         return refuse(c, "fmi2ExitInitializationMode", "%s", reason);
     }
@@ -293,6 +321,7 @@ fmi2Status fmi2SetReal(fmi2Component component, const fmi2ValueReference vr[], s
     size_t i;
     if (check_values(c, "fmi2SetReal", vr, nvr, MODEL_REAL, value) != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) model_set_real(c->data, vr[i], value[i]);
+    values_set(c, vr, nvr);
     return fmi2OK;
 }
 
@@ -302,6 +331,7 @@ fmi2Status fmi2SetInteger(fmi2Component component, const fmi2ValueReference vr[]
     size_t i;
     if (check_values(c, "fmi2SetInteger", vr, nvr, MODEL_INTEGER, NULL) != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) model_set_real(c->data, vr[i], (double)value[i]);
+    values_set(c, vr, nvr);
     return fmi2OK;
 }
 
@@ -311,6 +341,7 @@ fmi2Status fmi2SetBoolean(fmi2Component component, const fmi2ValueReference vr[]
     size_t i;
     if (check_values(c, "fmi2SetBoolean", vr, nvr, MODEL_BOOLEAN, NULL) != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) model_set_real(c->data, vr[i], value[i] ? 1.0 : 0.0);
+    values_set(c, vr, nvr);
     return fmi2OK;
 }
 
@@ -437,6 +468,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate FMUstate) {
     memcpy(&c->time, payload + 8, 8);
     memcpy(c->data, scratch, MODEL.data_size);
     free(scratch);
+    drop_cache(c);
     return fmi2OK;
 }
 
@@ -572,7 +604,7 @@ fmi2Status fmi2GetDerivatives(fmi2Component component, fmi2Real derivatives[], s
     if (wrong_interface(c, "fmi2GetDerivatives", fmi2ModelExchange) ||
         out_of_sequence(c, "fmi2GetDerivatives", INITIALIZATION | INITIALIZED) ||
         wrong_size(c, "fmi2GetDerivatives", nx, MODEL.continuous_states, "derivatives")) return fmi2Error;
-    if (model_derivatives(c->data, derivatives, reason) != 0) {
+    if (model_derivatives(c->data, derivatives, reason CACHE(c)) != 0) {
         model_repr(c->time, time);
         log_message(c, fmi2Discard, 0, "fmi2GetDerivatives at t = %s s refused: %s", time, reason);
         return fmi2Discard;
@@ -602,7 +634,7 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
 #ifdef MODEL_TIMED
     model_set_time(c->data, currentCommunicationPoint);
 #endif
-    if (model_do_step(c->data, communicationStepSize, reason) != 0) {
+    if (model_do_step(c->data, communicationStepSize, reason CACHE(c)) != 0) {
         model_repr(currentCommunicationPoint, time);
         log_message(c, fmi2Discard, 0, "step at t = %s s refused: %s", time, reason);
         c->state = STEP_FAILED;

@@ -17,6 +17,7 @@
  * - a function that can fail returns 0, or -1 with a one-line reason in `reason` (MODEL_REASON characters
  *   at most); the layer logs it after the FMI function's name and answers fmi2Error (model_do_step and
  *   model_derivatives: fmi2Discard, the model's validity refusing the step or the point). */
+
 #ifndef FMI2_MODEL_H
 #define FMI2_MODEL_H
 
@@ -24,6 +25,23 @@
 
 /* room for any reason a model gives */
 #define MODEL_REASON 512
+
+/* A model that keeps work between calls (the controller's core: its arrays and grids, costly to remake every
+ * step) defines MODEL_CACHED before it includes this header: the functions that compute (model_get_real,
+ * model_enter_initialization, model_exit_initialization, model_do_step, model_derivatives) then take one more
+ * argument, `void **cache`, the instance's cache slot. The layer owns the slot, the model its contents: the
+ * model fills it when it needs it (NULL: nothing cached, remake it from model_data) and keeps model_data in step
+ * with it, since FMU states copy model_data only; the layer empties it with model_cache_free (which takes NULL)
+ * whenever model_data stops being what the cache was made from: a parameter set, fmi2Instantiate and fmi2Reset
+ * (fresh start values), fmi2SetFMUstate (another state; fmi2DeSerializeFMUstate
+ * only makes a state object, the instance keeps its data), fmi2FreeInstance. A model without MODEL_CACHED has
+ * neither the argument nor the function. */
+#ifdef MODEL_CACHED
+#define MODEL_CACHE_ARGUMENT , void **cache
+void model_cache_free(void *cache);
+#else
+#define MODEL_CACHE_ARGUMENT
+#endif
 
 typedef enum { MODEL_PARAMETER, MODEL_CALCULATED, MODEL_INPUT, MODEL_OUTPUT, MODEL_LOCAL } model_causality;
 typedef enum { MODEL_REAL, MODEL_INTEGER, MODEL_BOOLEAN } model_type;
@@ -52,25 +70,25 @@ void model_instantiate(model_data *m, model_interface interface);
 
 /* The value of variable vr (any causality, of any type as a double); computed ones may need the parameters'
  * consequences (a trim, ...): -1 with the reason when the parameters are invalid. */
-int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_REASON]);
+int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_REASON] MODEL_CACHE_ARGUMENT);
 
 /* Store a parameter's or an input's value (checked by the layer, see above). */
 void model_set_real(model_data *m, unsigned vr, double value);
 
 /* fmi2EnterInitializationMode and fmi2ExitInitializationMode: 0, or -1 with the reason (the instance is then in
  * the error state: the parameters are invalid). */
-int model_enter_initialization(model_data *m, char reason[MODEL_REASON]);
-int model_exit_initialization(model_data *m, char reason[MODEL_REASON]);
+int model_enter_initialization(model_data *m, char reason[MODEL_REASON] MODEL_CACHE_ARGUMENT);
+int model_exit_initialization(model_data *m, char reason[MODEL_REASON] MODEL_CACHE_ARGUMENT);
 
 /* One Co-Simulation step of dt [s] from the present inputs: 0, or -1 with the reason and the instance unchanged
  * (fmi2Discard, the step failed). */
-int model_do_step(model_data *m, double dt, char reason[MODEL_REASON]);
+int model_do_step(model_data *m, double dt, char reason[MODEL_REASON] MODEL_CACHE_ARGUMENT);
 
 /* Model Exchange (continuous_states > 0): the states, and their derivatives (-1 with the reason: the point is
  * outside the model's validity, fmi2Discard). */
 void model_get_states(const model_data *m, double x[]);
 void model_set_states(model_data *m, const double x[]);
-int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON]);
+int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON] MODEL_CACHE_ARGUMENT);
 
 /* Whether the model data of a restored FMU state (its header and checksum already checked by the layer) is
  * one this model can go on from: the model's own checks (the parameters' as at initialization, the state's

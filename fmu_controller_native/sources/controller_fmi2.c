@@ -8,15 +8,19 @@
  *
  * The layer copies the instance data into FMU states, so it is plain data: the core's state as the flat array
  * of doubles ctrl_get_state gives (arrays sized for the grids the FMU was exported with, see CTRL_F_CAPACITY),
- * and the outputs of the present inputs. A core (ctrl_new) lives only within one call: it is made from the
- * parameters, given the state, evaluated or advanced, its state taken back, and freed, so that nothing
- * outlives the call the layer does not own. As in the pythonfmu FMU: the outputs are those of the present
- * inputs whenever read (computed once per set of inputs); a step integrates the weights with the inputs held,
- * and the outputs after it are the law of the same input terms with the new weights; until the first step the
- * networks' operating point follows the inputs (the first step fixes it). */
+ * and the outputs of the present inputs. The core itself (ctrl_new: its arrays and grids, some 3 us to make)
+ * lives in the layer's cache slot (MODEL_CACHED, fmi2_model.h) from one call to the next: made from the
+ * parameters and given the instance's state where the slot is empty (the layer empties it whenever a parameter
+ * is set, at fmi2Reset and fmi2SetFMUstate), its state copied back into the instance data after every call that
+ * changes it, and dropped by any call that fails half way, so that the instance data alone always say what the
+ * core holds (an FMU state is a copy of them) and a core remade from them is the same. As in the pythonfmu FMU:
+ * the outputs are those of the present inputs whenever read (computed once per set of inputs); a step integrates
+ * the weights with the inputs held, and the outputs after it are the law of the same input terms with the new
+ * weights; until the first step the networks' operating point follows the inputs (the first step fixes it). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#define MODEL_CACHED  /* the core, kept between calls (see above) */
 #include "fmi2_model.h"
 #include "model_repr.h"
 #include "controller_core.h"
@@ -114,10 +118,20 @@ static ctrl_core *new_core(const double *values, int checked, char reason[MODEL_
     return core;
 }
 
-/* A core of the present parameters holding the instance's state (its start state if not initialized yet,
- * which the instance then takes); NULL with the reason. The caller frees it. */
-static ctrl_core *core_of(model_data *m, char reason[MODEL_REASON]) {
-    ctrl_core *core = new_core(m->values, m->initialized, reason);
+void model_cache_free(void *cache) { ctrl_free(cache); }
+
+/* a call failed half way: the cached core may hold what the instance data do not, it is remade from them */
+static void forget(void **cache) {
+    ctrl_free(*cache);
+    *cache = NULL;
+}
+
+/* The core of the present parameters holding the instance's state: the cached one, else one made (its start
+ * state if not initialized yet, which the instance then takes) and cached; NULL with the reason. */
+static ctrl_core *core_of(model_data *m, void **cache, char reason[MODEL_REASON]) {
+    ctrl_core *core;
+    if (*cache != NULL) return *cache;  /* it holds m->state: each call that changes one copies it to the other */
+    core = new_core(m->values, m->initialized, reason);
     if (core == NULL) return NULL;
     if (!m->initialized) {
         m->state_size = (int)ctrl_state_size(core);
@@ -129,6 +143,7 @@ static ctrl_core *core_of(model_data *m, char reason[MODEL_REASON]) {
         ctrl_free(core);
         return NULL;
     }
+    *cache = core;
     return core;
 }
 
@@ -161,74 +176,77 @@ static int evaluate(model_data *m, ctrl_core *core, char reason[MODEL_REASON]) {
 }
 
 /* the outputs of the present inputs, computed once per set of inputs */
-static int refresh(model_data *m, char reason[MODEL_REASON]) {
+static int refresh(model_data *m, void **cache, char reason[MODEL_REASON]) {
     ctrl_core *core;
-    int status;
     if (m->initialized && m->current) return 0;
-    core = core_of(m, reason);
+    core = core_of(m, cache, reason);
     if (core == NULL) return -1;
-    status = evaluate(m, core, reason);
-    if (status == 0) {
-        ctrl_outputs(core, m->outputs);
-        ctrl_get_state(core, m->state);  /* the centre start_at took, as the Python core holds it */
-        m->current = 1;
+    if (evaluate(m, core, reason) != 0) {
+        forget(cache);
+        return -1;
     }
-    ctrl_free(core);
-    return status;
+    ctrl_outputs(core, m->outputs);
+    ctrl_get_state(core, m->state);  /* the centre start_at took, as the Python core holds it */
+    m->current = 1;
+    return 0;
 }
 
-int model_enter_initialization(model_data *m, char reason[MODEL_REASON]) {
+int model_enter_initialization(model_data *m, char reason[MODEL_REASON], void **cache) {
     m->initialized = 0;  /* the Python FMU's initialize: the core of the parameters, checked */
     m->current = 0;
-    return refresh(m, reason);
+    forget(cache);
+    return refresh(m, cache, reason);
 }
 
-/* parameters may have changed in initialization mode: the core is remade then (model_set_real) */
-int model_exit_initialization(model_data *m, char reason[MODEL_REASON]) { return refresh(m, reason); }
+/* parameters may have changed in initialization mode: the core is remade then (model_set_real, and the layer
+ * empties the cache) */
+int model_exit_initialization(model_data *m, char reason[MODEL_REASON], void **cache) {
+    return refresh(m, cache, reason);
+}
 
-int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_REASON]) {
+int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_REASON], void **cache) {
     if (CTRL_CAUSALITY[vr] != CTRL_OUTPUT) {
         *value = m->values[vr];
         return 0;
     }
-    if (refresh(m, reason) != 0) return -1;
+    if (refresh(m, cache, reason) != 0) return -1;
     *value = m->outputs[vr - CTRL_FIRST_OUTPUT];
     return 0;
 }
 
 /* The weights over dt with the inputs held, then the law of the same input terms with the new weights (the
  * Python FMU's outputs after a step, before any input is set): one core for both. */
-int model_do_step(model_data *m, double dt, char reason[MODEL_REASON]) {
+int model_do_step(model_data *m, double dt, char reason[MODEL_REASON], void **cache) {
     ctrl_core *core;
     char text[32];
-    int status = -1;
     if (!(dt > 0.0 && isfinite(dt))) {  /* the Python FMU's refusal, in its words */
         model_repr(dt, text);
         snprintf(reason, MODEL_REASON, "the communication step %s s must be finite and > 0", text);
         return -1;
     }
-    core = core_of(m, reason);
+    core = core_of(m, cache, reason);
     if (core == NULL) return -1;
-    if (evaluate(m, core, reason) == 0) {
-        if (ctrl_advance(core, dt, 1) != 0 || ctrl_law(core) != 0) {
-            snprintf(reason, MODEL_REASON, "%.500s", ctrl_message(core));
-        } else {
-            ctrl_outputs(core, m->outputs);
-            ctrl_get_state(core, m->state);
-            m->started = 1;  /* the operating point of the first step stays */
-            m->current = 1;
-            status = 0;
-        }
+    if (evaluate(m, core, reason) != 0) {
+        forget(cache);
+        return -1;
     }
-    ctrl_free(core);
-    return status;
+    if (ctrl_advance(core, dt, 1) != 0 || ctrl_law(core) != 0) {
+        snprintf(reason, MODEL_REASON, "%.500s", ctrl_message(core));
+        forget(cache);
+        return -1;
+    }
+    ctrl_outputs(core, m->outputs);
+    ctrl_get_state(core, m->state);
+    m->started = 1;  /* the operating point of the first step stays */
+    m->current = 1;
+    return 0;
 }
 
 /* no continuous states: a Co-Simulation-only model (MODEL.continuous_states is 0, the layer never calls these) */
 void model_get_states(const model_data *m, double x[]) { (void)m; (void)x; }
 void model_set_states(model_data *m, const double x[]) { (void)m; (void)x; }
-int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON]) {
-    (void)m; (void)dx;
+int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON], void **cache) {
+    (void)m; (void)dx; (void)cache;
     snprintf(reason, MODEL_REASON, "no Model Exchange: the controller has no continuous states");
     return -1;
 }
