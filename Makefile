@@ -72,7 +72,9 @@ docs: $(STAMP)
 
 bench: build
 	$(PY) benchmarks/closed_loop_speed.py
+	$(PY) benchmarks/native_speed.py
 	$(PY) benchmarks/campaign_scaling.py
+	$(PY) benchmarks/campaign_scaling.py --system build/HypersonicLoopAllNative.ssp --stop-time 60
 	$(PY) benchmarks/cli_startup.py
 
 clean:

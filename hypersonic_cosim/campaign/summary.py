@@ -17,8 +17,11 @@ def clopper_pearson_lower(passed, runs, confidence=0.95):
     """One-sided lower confidence bound of a binomial proportion (0 when nothing passed)."""
     if passed == 0:
         return 0.0
-    from scipy.stats import beta  # ~2 s of CPU to import: only here, never at the command's start
-    return float(beta.ppf(1 - confidence, passed, runs - passed + 1))
+    # scipy.stats.beta.ppf's quantile (equal bit for bit for every 1 <= passed <= runs <= 200, and for runs of
+    # 500, 1000, 2000 and 10,000), from scipy.special: scipy.stats costs ~2 s more of CPU to import, serial
+    # time at a campaign's end
+    from scipy.special import betaincinv
+    return float(betaincinv(passed, runs - passed + 1, 1 - confidence))
 
 
 def _numeric_columns(data):
