@@ -9,4 +9,7 @@ signal.signal(signal.SIGINT, lambda signum, frame: _NOTED.append(signum))
 
 def console():
     from .cli import console as command_line
+    # Python's own handler again: the command line installs its own and, where a command wants Python's
+    # KeyboardInterrupt back (a campaign), restores the one it found
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     command_line(interrupted=bool(_NOTED))
