@@ -13,10 +13,8 @@ option checked by its type and the store's limits before anything is made),
 """
 import argparse
 import math
-import socket
 import sys
 import tempfile
-import tomllib
 from pathlib import Path
 
 from hypersonic_cosim.master.schedule import ALGORITHMS
@@ -106,6 +104,8 @@ def _campaign_folder(out):
 
 def _reachable(address):
     """Refuse, in one line after at most SCHEDULER_TIMEOUT s, a scheduler that does not answer."""
+    import socket  # here, not at the top: the command line builds its parser from this module
+
     from hypersonic_cosim.master.errors import SystemDescriptionError
     protocol, _, rest = address.partition("://")
     host, _, port = rest.rpartition(":")
@@ -154,6 +154,8 @@ def montecarlo(args):
 def campaign_run(folder, index, system):
     """(parameters, settings) of run ``index`` of the campaign in ``folder``, for ``system`` (refused if it is
     not the campaign's system, or the index is out of range)."""
+    import tomllib
+
     from hypersonic_cosim.master.errors import SystemDescriptionError
 
     from .dispersions import DispersionError, draw, parse_dispersions

@@ -250,7 +250,10 @@ class ArrowStreamWriter:
     def _flush(self):
         if self._rows:
             k, pa = self._rows, self._pa
-            columns = [pa.array(self._times[:k])] + [pa.array(signal[:k]) for signal in self._block]
+            # each column wraps its contiguous float64 slice as is (pa.array would first import numpy.ma to
+            # look for a mask: 18 ms of a one-step run); the batch is written before the slices are reused
+            columns = [pa.Array.from_buffers(pa.float64(), k, [None, pa.py_buffer(values[:k])])
+                       for values in (self._times, *self._block)]
             self._writer.write_batch(pa.record_batch(columns, schema=self._schema))
             self._sink.flush()
             self._rows = 0
