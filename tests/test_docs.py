@@ -80,7 +80,8 @@ def _command_lines():
     for path in [README, *PAGES]:
         for line in _code_lines(path):
             # a command ends at the line's end or where a shell construct around it does ("$(...)")
-            match = re.search(r"(?:\.venv/bin/)?hypersonic-cosim(?:\s[^\"`)]*)?", line)
+            # (the program's name, not a word of an XML example: org.hypersonic-cosim, urn:hypersonic-cosim:...)
+            match = re.search(r"(?:^|(?<=[\s(|;&]))(?:\.venv/bin/)?hypersonic-cosim(?=\s|$)(?:\s[^\"`)]*)?", line)
             if match:
                 found.append((f"{path.relative_to(ROOT)}: {line}", match.group(0).strip()))
     return found
