@@ -177,4 +177,6 @@ def test_algebraic_loop(system_folder, no_fmu_loaded):
         connection.set("startConnector", "beta_c")
         connector(root, "controller", "beta")[0].set("unit", "1")
     edit_ssd(system_folder, loop)
-    _refused(system_folder, r"algebraic loop through direct feedthrough: .*controller.beta_c")
+    _refused(system_folder, r"algebraic loop through direct feedthrough: controller\.beta_c -> controller\.beta => "
+                            r"controller\.beta_c \(.*: the FMUs declare these dependencies; break the loop in the "
+                            r"system's connections$")

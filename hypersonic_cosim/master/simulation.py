@@ -160,7 +160,8 @@ class CoSimulation:
         self.connections = check_connectors(system, self.instances)
         self._parameter_values = parameter_values(system, self.instances, overrides)
         batches = plan(list(self.instances), {n: i.model_description for n, i in self.instances.items()},
-                       self.connections, self.algorithm)
+                       self.connections, self.algorithm,
+                       {name for name, component in system.components.items() if component.outputs_independent})
         self._batches = batches
         self.signals = signal_names(batches)  #: ``component.variable`` of every output the loop reads
         self._driven = driven_inputs(self.connections)

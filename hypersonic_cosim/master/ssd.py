@@ -11,7 +11,9 @@ ssc:Real/Integer/Boolean/String types and units; Connections between
 components, with ssc:LinearTransformation and SSP unit conversion;
 ParameterBindings with a ``source`` .ssv or inline ssd:ParameterValues (and
 ``prefix``, prepended to the names); ssd:Units; a DefaultExperiment with the step in an
-osp:FixedStepAlgorithm ``baseStepSize`` annotation. Anything else that
+osp:FixedStepAlgorithm ``baseStepSize`` annotation; this master's own Component
+annotation declaring an FMU's outputs independent of its inputs within a step
+(read strictly; other tools' annotations are skipped). Anything else that
 changes the meaning (nested systems, signal dictionaries, parameter
 mappings, connections to the system's own connectors) is refused, not ignored.
 """
@@ -26,12 +28,14 @@ from lxml import etree
 from .documents import parse
 from .errors import SystemDescriptionError, one_line
 from .resources import SystemSource
+from .schedule import ANNOTATION, ANNOTATION_NAMESPACE
 from .units import BASE_UNITS, Unit, conversion
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
       "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
-      "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations"}
+      "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+      "hc": ANNOTATION_NAMESPACE}
 SCHEMAS = Path(fmpy.ssp.ssd.__file__).parent / "schema"
 TYPES = ("Real", "Integer", "Boolean", "String")
 _PARSE = {"Real": float, "Integer": int, "Boolean": lambda v: v in ("true", "1"), "String": str}
@@ -70,6 +74,8 @@ class Component:
     connectors: dict
     parameters: list
     where: str
+    #: the system declares (this master's annotation) that the FMU's outputs depend on no input within a step
+    outputs_independent: bool = False
 
 
 @dataclass
@@ -228,8 +234,36 @@ def _components(system, files, label, units):
                 raise SystemDescriptionError(f"{c_where}: unit {unit!r} is not defined in ssd:Units")
             connectors[c_name] = Connector(c_name, c.get("kind"), c_type, unit, c_where)
         components[name] = Component(name, files.resolve(node.get("source"), where), connectors,
-                                     _bindings(node, files, label, units, f"Component {name!r}"), where)
+                                     _bindings(node, files, label, units, f"Component {name!r}"), where,
+                                     _outputs_independent(node, label, f"Component {name!r}"))
     return components
+
+
+def _outputs_independent(node, label, what):
+    """Whether the Component's annotation of this master declares its outputs independent of its inputs
+    within a step (``<hc:Dependencies outputsDependOnInputs="false"/>``; see hypersonic_cosim.master.schedule).
+
+    Other tools' annotations are skipped, as SSP asks of a tool that does not know them; this master's own
+    are read strictly: an element or attribute it does not know is refused, not ignored.
+    """
+    independent = False
+    for annotation in node.iterfind("ssd:Annotations/ssc:Annotation", NS):
+        if annotation.get("type") != ANNOTATION:
+            continue
+        for child in annotation.iterchildren(etree.Element):
+            where = _where(label, child, f"{what}: annotation {ANNOTATION}")
+            if child.tag != f"{{{ANNOTATION_NAMESPACE}}}Dependencies":
+                raise SystemDescriptionError(f"{where}: element {etree.QName(child).localname!r} (namespace "
+                                             f"{etree.QName(child).namespace!r}) is not one of this master's; "
+                                             f"it knows hc:Dependencies in namespace {ANNOTATION_NAMESPACE!r}")
+            unknown = sorted(set(child.attrib) - {"outputsDependOnInputs"})
+            value = child.get("outputsDependOnInputs")
+            if unknown or value not in ("true", "false"):
+                raise SystemDescriptionError(f"{where}: hc:Dependencies takes one attribute, "
+                                             f"outputsDependOnInputs=\"true\" or \"false\" (found: "
+                                             f"{' '.join(f'{k}={v!r}' for k, v in child.attrib.items()) or 'none'})")
+            independent = value == "false"
+    return independent
 
 
 def _connection(node, components, units, label, driven, seen):
