@@ -3,12 +3,21 @@ import shutil
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
+import fmpy.fmi2
 import pytest
 
 from hypersonic_cosim.builder.systems import build
 from hypersonic_cosim.master import simulate_ssp
 from loop_cases import CASES, run_case
 from ssp_support import SYSTEM
+
+
+@pytest.fixture
+def no_fmu_loaded(monkeypatch):
+    """Fail the test if any FMU binary is loaded: what a refusal before loading must leave untouched."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("an FMU was loaded")
+    monkeypatch.setattr(fmpy.fmi2.FMU2Slave, "__init__", refuse)
 
 
 @pytest.fixture(scope="session")

@@ -17,30 +17,11 @@ import fmpy.fmi2
 import pytest
 from lxml import etree
 
-from hypersonic_cosim.cli import main
 from hypersonic_cosim.master.ssd import NS
+from cli_support import refused
 from ssp_support import connection_to, edit_ssd, rebuilt_fmu
 
 PLANT_FMU = "resources/HypersonicPlant.fmu"
-
-
-@pytest.fixture
-def no_fmu_loaded(monkeypatch):
-    def refuse(*args, **kwargs):
-        raise AssertionError("an FMU was loaded")
-    monkeypatch.setattr(fmpy.fmi2.FMU2Slave, "__init__", refuse)
-
-
-def refused(argv, capsys, *expected):
-    """Run the command line; assert exit 2 and one line of stderr holding every ``expected`` fragment."""
-    code = main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.endswith("\n") and err.count("\n") == 1, err
-    assert err.startswith("hypersonic-cosim: refused: "), err
-    for fragment in expected:
-        assert fragment in err, err
-    return err
 
 
 def pack(folder, archive, replace=None, compression=zipfile.ZIP_DEFLATED):

@@ -10,10 +10,10 @@ import socket
 import time
 from pathlib import Path
 
-import fmpy.fmi2
 import pytest
 
 from hypersonic_cosim.cli import main
+from cli_support import refused
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEM = ROOT / "build" / "HypersonicLoop.ssp"
@@ -42,25 +42,6 @@ RUN = {
     "--output-interval": (TIME, "output interval"),
     "--run": (["x", "1.5", "nan", "-1", str(2**64)], "--run"),
 }
-
-
-@pytest.fixture
-def no_fmu_loaded(monkeypatch):
-    def refuse(*args, **kwargs):
-        raise AssertionError("an FMU was loaded")
-    monkeypatch.setattr(fmpy.fmi2.FMU2Slave, "__init__", refuse)
-
-
-def refused(argv, capsys, *expected):
-    """Run the command line; assert exit 2 and one line of stderr holding every ``expected`` fragment."""
-    code = main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert code == 2, err
-    assert err.endswith("\n") and err.count("\n") == 1, err
-    assert err.startswith("hypersonic-cosim: refused: "), err
-    for fragment in expected:
-        assert fragment in err, err
-    return err
 
 
 def _montecarlo(tmp_path, *options):

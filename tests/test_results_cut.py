@@ -12,7 +12,6 @@ import textwrap
 import warnings
 from pathlib import Path
 
-import fmpy.fmi2
 import numpy as np
 import pytest
 
@@ -111,13 +110,6 @@ def test_a_writer_creates_its_file_anew_so_a_hard_link_keeps_the_old_rows(tmp_pa
     writer.record(*_rows(0, 3))
     writer.close()
     assert (tmp_path / "kept.csv").read_text() == "old\n" and len(read_results(path)) == 3
-
-
-@pytest.fixture
-def no_fmu_loaded(monkeypatch):
-    def refuse(*args, **kwargs):
-        raise AssertionError("an FMU was loaded")
-    monkeypatch.setattr(fmpy.fmi2.FMU2Slave, "__init__", refuse)
 
 
 def _run_refused(argv, capsys):

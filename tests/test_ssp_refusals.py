@@ -1,7 +1,6 @@
 """A malformed system is refused before any FMU is loaded, with a message naming the element at fault."""
 import zipfile
 
-import fmpy.fmi2
 import pytest
 from lxml import etree
 
@@ -9,14 +8,6 @@ from hypersonic_cosim.master import simulate_ssp
 from hypersonic_cosim.master.errors import SystemDescriptionError
 from hypersonic_cosim.master.ssd import NS, read_system
 from ssp_support import connection_to, connector, edit_ssd
-
-
-@pytest.fixture
-def no_fmu_loaded(monkeypatch):
-    """Fail the test if any FMU binary is loaded."""
-    def refuse(*args, **kwargs):
-        raise AssertionError("an FMU was loaded")
-    monkeypatch.setattr(fmpy.fmi2.FMU2Slave, "__init__", refuse)
 
 
 
