@@ -4,18 +4,21 @@ A description is a TOML file (read with the standard library's ``tomllib``):
 the outputs y_i (name, unit, relative degree r_i), the commands u_j (as many
 as outputs: the method needs B square), the signals the networks take (name,
 unit, normalisation centre and half-width, grid points of each network) and
-the design constants. ``fmu_controller/descriptions/winged_cone.toml`` is the
+the design constants; and optionally, in a ``[units]`` table, units the
+unit grammar (:mod:`fmu_controller.fmi.units`) cannot read, each with its
+BaseUnit. ``fmu_controller/descriptions/winged_cone.toml`` is the
 seed paper's loop and a commented example of every key. Reading checks every
 key and refuses what the method does not cover, naming the key
 (:class:`DescriptionError`); the theorem's conditions on the constants are
 checked by :meth:`ControllerParameters.check`.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .errors import ControllerError
 from .fmi.toml_file import read_toml
+from .fmi.units import BASES, BaseUnit, UnitError, check_declarable, parse
 from .parameters import ControllerParameters
 
 DESCRIPTIONS = Path(__file__).resolve().parent / "descriptions"
@@ -79,12 +82,14 @@ class ControllerDescription:
     network_inputs: tuple
     design: dict
     source: str = "<description>"
+    units: dict = field(default_factory=dict)  #: the declared units {atom: BaseUnit}
 
     def parameters(self):
         """The core's :class:`ControllerParameters` (unchecked: ``check()`` applies the theorem's conditions)."""
         d = self.design
         values = {field: tuple(float(x) for x in d[key]) for key, field in PER_OUTPUT.items()}
         values.update({key: d[key] for key in SCALARS})
+        values["command_transform"] = tuple(float(x) for row in d.get("command_transform", ()) for x in row)
         values.update(command_min=tuple(c.minimum for c in self.commands),
                       command_max=tuple(c.maximum for c in self.commands),
                       command_rate=tuple(c.rate_limit for c in self.commands),
@@ -153,16 +158,58 @@ def _unique(reader, items, what):
         seen.add(name)
 
 
+def _declared_units(r, data):
+    """The units of the optional [units] table, {atom: BaseUnit}: [units."psi"] kg = 1, m = -1, s = -2,
+    factor = 6894.757 (and offset; every key optional)."""
+    table = data.get("units", {})
+    if not isinstance(table, dict):
+        r.fail("units", 'must be a table of units ([units."psi"] kg = 1, m = -1, s = -2, factor = 6894.757)')
+    declared = {}
+    for name, entry in table.items():
+        where = f'units."{name}"'
+        try:
+            check_declarable(name)
+        except UnitError as error:
+            r.fail(where, str(error))
+        r.table(entry, where, (*BASES, "factor", "offset"), ())
+        for base in BASES:
+            value = entry.get(base, 0)
+            if isinstance(value, bool) or not isinstance(value, int):
+                r.fail(f"{where}.{base}", f"{value!r} must be an integer exponent")
+        factor = r.number(entry.get("factor", 1.0), f"{where}.factor")
+        if factor == 0.0:
+            r.fail(f"{where}.factor", "0.0 must be non-zero (value_SI = factor * value + offset)")
+        declared[name] = BaseUnit({base: entry[base] for base in BASES if entry.get(base, 0)}, factor,
+                                  r.number(entry.get("offset", 0.0), f"{where}.offset"))
+    return declared
+
+
+def _unit(r, entry, where, declared):
+    """The unit of ``entry``: a name the grammar reads, with the declared units."""
+    unit = r.text(entry, "unit", where)
+    try:
+        parse(unit, declared)
+    except UnitError as error:
+        how = (f"; declare it: [units.\"{error.atom}\"] with its exponents of {', '.join(BASES)} (integers) and "
+               f"factor to SI" if error.atom else "")
+        r.fail(f"{where}.unit", f"{error}{how}")
+    return unit
+
+
 def parse_description(data, source="<description>"):
     """The :class:`ControllerDescription` of parsed TOML ``data``; ``source`` names it in messages."""
     r = _Reader(source)
-    r.table(data, "", ("model_name", "description", "outputs", "commands", "network_inputs", "design"),
+    # [plant]: what is known of the plant, read by ``hypersonic-cosim design`` (hypersonic_cosim.design); the
+    # controller itself does not depend on it
+    r.table(data, "", ("model_name", "description", "outputs", "commands", "network_inputs", "design", "units",
+                      "plant"),
             ("model_name", "outputs", "commands", "network_inputs", "design"))
     model_name = r.text(data, "model_name", "", identifier=True)
+    declared = _declared_units(r, data)
     outputs = []
     for where, entry in r.entries(data, "outputs"):
         r.table(entry, where, ("name", "unit", "relative_degree", "description"), ("name", "unit", "relative_degree"))
-        outputs.append(Output(r.text(entry, "name", where, True), r.text(entry, "unit", where),
+        outputs.append(Output(r.text(entry, "name", where, True), _unit(r, entry, where, declared),
                               r.integer(entry["relative_degree"], f"{where}.relative_degree", 1,
                                         MAX_RELATIVE_DEGREE),
                               entry.get("description", entry["name"])))
@@ -177,7 +224,7 @@ def parse_description(data, source="<description>"):
         if rate < 0:
             r.fail(f"{where}.rate_limit", f"{rate!r} must be >= 0 (0: no rate limit)")
         position = r.text(entry, "position", where, True) if "position" in entry else ""
-        commands.append(Command(r.text(entry, "name", where, True), r.text(entry, "unit", where),
+        commands.append(Command(r.text(entry, "name", where, True), _unit(r, entry, where, declared),
                                 entry.get("description", entry["name"]), low, high, rate, position))
     if len(commands) != len(outputs):
         r.fail("commands", f"{len(commands)} commands for {len(outputs)} outputs: the method needs as many "
@@ -192,7 +239,7 @@ def parse_description(data, source="<description>"):
         half_width = r.number(entry["half_width"], f"{where}.half_width")
         if not half_width > 0:
             r.fail(f"{where}.half_width", f"{half_width!r} must be > 0")
-        network.append(NetworkInput(r.text(entry, "name", where, True), r.text(entry, "unit", where),
+        network.append(NetworkInput(r.text(entry, "name", where, True), _unit(r, entry, where, declared),
                                     entry.get("description", entry["name"]),
                                     r.number(entry["centre"], f"{where}.centre"), half_width,
                                     r.integer(entry.get("f_nodes", 1), f"{where}.f_nodes", 1),
@@ -201,7 +248,7 @@ def parse_description(data, source="<description>"):
             + [(f"commands[{k + 1}].name", c.name) for k, c in enumerate(commands)], "outputs and commands")
     _unique(r, [(f"network_inputs[{k + 1}].name", n.name) for k, n in enumerate(network)], "network inputs")
     optional = set(OPTIONAL_DESIGN)
-    design = r.table(data["design"], "design", (*PER_OUTPUT, *SCALARS),
+    design = r.table(data["design"], "design", (*PER_OUTPUT, *SCALARS, "command_transform"),
                      tuple(k for k in (*PER_OUTPUT, *SCALARS) if k not in optional))
     design = {**{k: [v] * len(outputs) if k in PER_OUTPUT else v for k, v in OPTIONAL_DESIGN.items()}, **design}
     for key in PER_OUTPUT:
@@ -219,10 +266,18 @@ def parse_description(data, source="<description>"):
                 r.fail(f"design.{key}", f"{design[key]!r} must be 0 or 1")
         else:
             r.number(design[key], f"design.{key}")
+    transform, m = design.get("command_transform", []), len(outputs)
+    if "command_transform" in design and not (isinstance(transform, list) and len(transform) == m and all(
+            isinstance(row, list) and len(row) == m for row in transform)):
+        r.fail("design.command_transform", f"{transform!r} must be {m} rows of {m} numbers (row j: command j's "
+                                           f"weights of the law's channels w_1 .. w_{m}, u = T w)")
+    for j, row in enumerate(transform):
+        for i, value in enumerate(row):
+            r.number(value, f"design.command_transform[{j + 1}][{i + 1}]")
     text = data.get("description", f"Robust adaptive sliding controller (Xu & Mirmirani 2001) for "
                                    f"{', '.join(o.name for o in outputs)}")
     return ControllerDescription(model_name, text, tuple(outputs), tuple(commands), tuple(network), dict(design),
-                                 source)
+                                 source, declared)
 
 
 def load_description(path):

@@ -4,7 +4,11 @@
 into the FMU's interface: the references and measurements each output needs,
 the signals the networks take, the commands and diagnostics, and one
 parameter per design constant, each with its unit derived from the loop's
-units (S_i in units of y_i^(r_i - 1), f, v and mu in units of y_i^(r_i)).
+units: S_i in units of y_i^(r_i - 1), f_i and v_i of y_i^(r_i), mu (S^T B S =
+mu ||S||^2, B taking u_i to y_i^(r_i)) of y_i^(r_i) per u_i, u_bar (u = u_bar
+S_1) of the commands (with a command transform the law works on T^T S and u = T w:
+all of its quantities plain numbers, T_ji in units of u_j); a scalar over channels whose units differ (by
+dimension and factor, however spelt) is a plain number, "1".
 The adapter registers its variables from the table and maps each parameter
 to its field of :class:`~fmu_controller.parameters.ControllerParameters`; the
 build step writes units, ranges, start values and the model structure from it.
@@ -13,6 +17,7 @@ from typing import NamedTuple
 
 from .description import PER_OUTPUT
 from .fmi.table import Variable
+from .fmi.units import product, same
 
 #: the ordinal of each derivative of a reference, up to description.MAX_RELATIVE_DEGREE
 _ORDINALS = ("first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth")
@@ -24,22 +29,16 @@ def derivative_name(name, k):
 
 
 def per_second(unit, k):
-    """The unit of the k-th time derivative of a quantity in ``unit`` (names of the form X, X/s, X/sN)."""
-    if k == 0:
-        return unit
-    head, slash, tail = unit.partition("/s")
-    power = 0
-    if slash and (tail == "" or tail.isdigit()):
-        power = int(tail or 1)
-    else:
-        head = unit
-    power += k
-    return f"{head}/s" if power == 1 else f"{head}/s{power}"
+    """The unit of the k-th time derivative of a quantity in ``unit``: 'ft/s' 3 times is 'ft/s4' (0 times
+    ``unit`` as the description spells it)."""
+    return product((unit, 1), ("s", -k)) if k else unit
 
 
-def _common(units):
-    """The one unit all channels share, or None."""
-    return units[0] if len(set(units)) == 1 else None
+def _common(units, declared, what):
+    """(the one unit all channels share, the first's name, and ""), or ("1" and a note saying why not)."""
+    if all(same(unit, units[0], declared) for unit in units):
+        return units[0], ""
+    return "1", f" (numeric: the {what}' units differ)"
 
 
 class Layout(NamedTuple):
@@ -59,12 +58,26 @@ def controller_table(description):
     measured = tuple(tuple(derivative_name(o.name, k) for k in range(o.relative_degree)) for o in outputs)
     references = tuple(tuple(derivative_name(f"{o.name}_d", k) for k in range(o.relative_degree + 1))
                        for o in outputs)
+    declared = description.units
     surface_units = [per_second(o.unit, o.relative_degree - 1) for o in outputs]
     drift_units = [per_second(o.unit, o.relative_degree) for o in outputs]
-    s_unit = _common(surface_units) or "1"
-    mu_unit = _common(drift_units) or "1"
-    mixed = "" if _common(surface_units) else " (numeric: the surfaces' units differ)"
-    mu_note = "" if _common(drift_units) else " (numeric: the channels' units differ)"
+    transformed = "command_transform" in design
+    m = len(outputs)
+    # with a command transform the law works on T^T S and u = T w (docs/derivation.md, section 13): T^T mixes
+    # the channels' units, so its surfaces, known terms, drift estimates, gain and w are plain numbers
+    law_surface_units = ["1"] * m if transformed else surface_units
+    law_drift_units = ["1"] * m if transformed else drift_units
+    law_units = ["1"] * m if transformed else [c.unit for c in commands]
+    # B takes u_i to y_i^(r_i), so mu (S^T B S = mu ||S||^2) is in units of y_i^(r_i) per u_i
+    gain_units = [product((unit, 1), (w, -1)) for unit, w in zip(law_drift_units, law_units)]
+    s_unit, mixed = _common(law_surface_units, declared, "surfaces")
+    mu_unit, mu_note = _common(gain_units, declared, "channels")
+    u_unit, u_note = _common(law_units, declared, "commands")
+    if transformed:
+        mixed = mu_note = u_note = " (numeric: the command transform mixes the channels, T^T S)"
+    # theta_mu' = k_mu ||S|| u_bar g_mu (4.7), theta_mu in units of mu: k_mu = mu / (S s u_bar)
+    k_mu_unit, k_mu_note = ((product((mu_unit, 1), (s_unit, -1), ("s", -1), (u_unit, -1)), "")
+                            if not (mixed or mu_note or u_note) else ("1", " (numeric: the channels' units differ)"))
 
     # input start values: a steady state at the networks' centre, each reference equal to its measurement
     centres = {n.name: n.centre for n in network}
@@ -92,35 +105,38 @@ def controller_table(description):
     all_inputs = tuple(v.name for v in inputs)
     network_names = tuple(n.name for n in network)
 
-    results = [Variable(c.name, "output", c.unit, f"Command {j + 1}: {c.description}, u = u_bar S_1 (4.4)",
+    law = "T u_bar S_1" if transformed else "u_bar S_1"
+    results = [Variable(c.name, "output", c.unit, f"Command {j + 1}: {c.description}, u = {law} (4.4)",
                         depends_on=all_inputs) for j, c in enumerate(commands)]
     for o, names, refs in zip(outputs, measured, references):
         results.append(Variable(f"e_{o.name}", "output", o.unit, f"Tracking error {o.name} - {o.name}_d",
                                 depends_on=(refs[0], names[0])))
-    surface_inputs = []
-    for o, names, refs, unit in zip(outputs, measured, references, surface_units):
-        inputs_of_s = names + refs[:-1]
-        surface_inputs += inputs_of_s
+    every_surface_input = tuple(n for names, refs in zip(measured, references) for n in names + refs[:-1])
+    every_known_input = tuple(n for names, refs in zip(measured, references) for n in names[1:] + refs[1:])
+    mix = ", mixed by T^T (the law's channel)" if transformed else ""
+    for o, names, refs, unit in zip(outputs, measured, references, law_surface_units):
         results.append(Variable(f"S_{o.name}", "output", unit,
                                 f"Sliding surface of {o.name}: (d/dt + lambda_{o.name})^{o.relative_degree - 1} "
-                                f"e_{o.name}", depends_on=inputs_of_s))
-    results.append(Variable("S_norm", "output", s_unit, "||S||" + mixed, min=0.0, depends_on=tuple(surface_inputs)))
-    for o, names, refs, unit in zip(outputs, measured, references, drift_units):
-        results.append(Variable(f"v_{o.name}", "output", unit, f"Known term v of the {o.name} channel",
-                                depends_on=names[1:] + refs[1:]))
-    for o, unit in zip(outputs, drift_units):
+                                f"e_{o.name}{mix}",
+                                depends_on=every_surface_input if transformed else names + refs[:-1]))
+    results.append(Variable("S_norm", "output", s_unit, "||S||" + mixed, min=0.0, depends_on=every_surface_input))
+    for o, names, refs, unit in zip(outputs, measured, references, law_drift_units):
+        results.append(Variable(f"v_{o.name}", "output", unit, f"Known term v of the {o.name} channel{mix}",
+                                depends_on=every_known_input if transformed else names[1:] + refs[1:]))
+    for o, unit in zip(outputs, law_drift_units):
         results.append(Variable(f"f_a_{o.name}", "output", unit, f"Network estimate f^a of the {o.name} channel's "
                                                                  f"drift", depends_on=network_names))
     results += [
         Variable("mu_a", "output", mu_unit, "Network estimate mu^a of the gain function mu" + mu_note,
                  depends_on=network_names),
-        Variable("mu_c", "output", mu_unit, "mu^a + delta_mu sgn_h(mu^a), the divisor of the law",
+        Variable("mu_c", "output", mu_unit, "mu^a + delta_mu sgn_h(mu^a), the divisor of the law" + mu_note,
                  depends_on=network_names),
         Variable("sgn_h", "output", "1", "Hysteresis sign of mu^a (4.2), +1 or -1", min=-1.0, max=1.0,
                  variability="discrete", depends_on=network_names),
         Variable("rho", "output", "1", "Switch of the special sigma-modification (4.8)", min=0.0, max=1.0,
                  depends_on=network_names),
-        Variable("u_bar", "output", "1", "Total control effort u_bar (4.5), in units of the commands",
+        Variable("u_bar", "output", u_unit, "Total control effort u_bar (4.5), in units of the "
+                 + ("law's channels w (u = T w)" if transformed else "commands") + u_note,
                  depends_on=all_inputs),
         Variable("limited", "output", "1", "1 where an actuator limit changed the law's command (the weights then "
                  "stay: anti-windup), else 0", min=0.0, max=1.0, variability="discrete", depends_on=all_inputs),
@@ -146,13 +162,14 @@ def controller_table(description):
         ("sigma_v", "1", "Time-varying sliding gain on ||v||"),
         ("sigma_f", "1", "Time-varying sliding gain on ||f^a||"),
         ("sigma_mu", "1", "Gain of the special sigma-modification"),
-        ("delta_mu", mu_unit, "Hysteresis width of the switching law"),
-        ("Delta", mu_unit, "Width of rho's linear ramp (> 0)"),
-        ("b", mu_unit, "Lower bound of mu, Assumption 1 (> 2 (delta_mu + eps_mu) + Delta)"),
-        ("eps_mu", mu_unit, "Designer's bound on mu's approximation error (SAER = (delta_mu + eps_mu)/b < 1/2)"),
+        ("delta_mu", mu_unit, "Hysteresis width of the switching law" + mu_note),
+        ("Delta", mu_unit, "Width of rho's linear ramp (> 0)" + mu_note),
+        ("b", mu_unit, "Lower bound of mu, Assumption 1 (> 2 (delta_mu + eps_mu) + Delta)" + mu_note),
+        ("eps_mu", mu_unit, "Designer's bound on mu's approximation error (SAER = (delta_mu + eps_mu)/b < 1/2)"
+         + mu_note),
         ("Phi", s_unit, "Boundary layer and dead zone of ||S|| (> 0)" + mixed),
-        ("k_mu", "1/s2", "Adaptation gain of mu^a (> 0)"),
-        ("mu_initial", mu_unit, "Initial estimate of mu: the fixed offset of mu^a"),
+        ("k_mu", k_mu_unit, "Adaptation gain of mu^a (> 0)" + k_mu_note),
+        ("mu_initial", mu_unit, "Initial estimate of mu: the fixed offset of mu^a" + mu_note),
         ("f_width", "1", "Width sigma of the f networks' Gaussians, on the normalised input (> 0)"),
         ("mu_width", "1", "Width sigma of the mu network's Gaussians, on the normalised input (> 0)"),
     )
@@ -189,6 +206,13 @@ def controller_table(description):
             parameter(f"{c.name}_rate_limit", per_second(c.unit, 1), f"Largest rate of the {c.description} "
                       f"(0: none)", c.rate_limit, ("command_rate", j)),
         ]
+    # the optional command transform: T_ji takes the law's w_i (a number) to command j, u = T w
+    for j, (c, row) in enumerate(zip(commands, design.get("command_transform", ()))):
+        for i, (o, value) in enumerate(zip(outputs, row)):
+            parameters.append(parameter(f"T_{c.name}_{o.name}", c.unit,
+                                        f"Command transform: {c.name} per unit of the law's {o.name} channel "
+                                        f"w_{o.name} (u = T w; the law's surfaces are T^T S)",
+                                        float(value), ("command_transform", j * len(outputs) + i), None))
     parameters.append(parameter("first_step", "s", "Communication step the rate limits assume before the first "
                                 "step (then the host's own)", float(design["first_step"]), ("first_step", None)))
     parameters.append(parameter("max_step", "s", "Largest communication step the design is verified for: a longer "

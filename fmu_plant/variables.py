@@ -6,7 +6,7 @@ table and maps each parameter to its field of
 record's defaults); the build step writes units, ranges, start values and the
 model structure from it. FMI bounds are inclusive: where a parameter must be
 strictly positive its ``min`` is 0 and the core's check refuses the 0 itself
-at initialization. Units are names of the build step's unit catalogue.
+at initialization. Units are names in the unit grammar (``fmi.units``).
 """
 import math
 

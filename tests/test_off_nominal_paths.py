@@ -14,9 +14,10 @@ import math
 import tomllib
 from types import SimpleNamespace
 
-from hypersonic_cosim.builder.units import FOOT, lookup
+from hypersonic_cosim.builder.units import lookup
 from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
 from hypersonic_cosim.fmu_controller.description import DESCRIPTIONS, parse_description
+from hypersonic_cosim.fmu_runtime.units import FOOT
 from hypersonic_cosim.master.checks import check_connectors
 from hypersonic_cosim.master.schedule import plan
 from hypersonic_cosim.master.ssd import Connection
@@ -69,7 +70,7 @@ def test_an_output_without_dependencies_is_read_after_its_inputs_are_set():
 def test_a_derived_units_time_exponent_is_the_bases_minus_n():
     assert lookup("m/s5").exponents == {"m": 1, "s": -5}
     assert lookup("rad/s2").exponents == {"rad": 1, "s": -2}
-    assert lookup("ft/s6") == ({"m": 1, "s": -6}, FOOT, ())
+    assert lookup("ft/s6") == ({"m": 1, "s": -6}, FOOT, 0.0, ())
     assert lookup("N/s2").exponents == {"kg": 1, "m": 1, "s": -4}   # N = kg m s^-2
     assert lookup("1/s5").exponents == {"s": -5}
     assert lookup("s/s2").exponents == {"s": -1}

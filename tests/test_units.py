@@ -2,13 +2,13 @@
 
 The expected dimension of each variable is written here from the physics and
 the paper's equations (not from the tables), in SI base dimensions
-(M kg, L m, T s, A rad); the declared unit's exponents come from the build's
-unit catalogue. Angles carry rad; an equation is homogeneous up to rad, as in SI.
+(M kg, L m, T s, A rad); the declared unit's exponents are what the build's
+unit grammar reads from its name. Angles carry rad; an equation is homogeneous up to rad, as in SI.
 """
 import pytest
 
 from fmi_support import CONTROLLER_TABLE
-from hypersonic_cosim.builder.units import CATALOGUE
+from hypersonic_cosim.builder.units import lookup
 from hypersonic_cosim.fmu_controller.description import winged_cone
 from hypersonic_cosim.fmu_masses.variables import VARIABLES as MASSES
 from hypersonic_cosim.fmu_plant.variables import VARIABLES as PLANT
@@ -35,7 +35,7 @@ def per_time(d, k=1):
 
 
 def declared(unit):
-    exponents = CATALOGUE[unit].exponents
+    exponents = lookup(unit).exponents
     return tuple(exponents.get(b, 0) for b in BASES)
 
 
@@ -81,14 +81,17 @@ def _reference_expected():
 
 
 def _controller_expected():
-    """From the paper's equations for y = (V, h), r = (3, 4); commands count as numbers (u = u_bar S_1)."""
+    """From the paper's equations for y = (V, h), r = (3, 4), u = (beta_c, delta_e) a number and an angle."""
     y = {"V": VELOCITY, "h": LENGTH}
     r = {"V": 3, "h": 4}
     S = {n: per_time(y[n], r[n] - 1) for n in y}             # S_i = (d/dt + lambda)^(r-1) e_i      (2.2)
     f = {n: per_time(y[n], r[n]) for n in y}                 # y^(r) = f + B u                       (2.1)
     assert len(set(S.values())) == 1 and len(set(f.values())) == 1  # both channels: ft/s3 and ft/s4
     S_unit, f_unit = S["V"], f["V"]
-    mu = f_unit                                              # S^T B S = mu ||S||^2, u a number       (Lemma 1)
+    u = {"V": ONE, "h": ANGLE}                               # beta_c, delta_e, in the outputs' order
+    gains = {n: times(f[n], power(u[n], -1)) for n in y}     # S^T B S = mu ||S||^2: mu in f_i per u_i  (Lemma 1)
+    assert len(set(gains.values())) == 2                     # ft/s4 and ft/s4 per rad: no one unit of mu,
+    mu = ONE                                                 # a plain number, and so k_mu (4.7)
     expected = {}
     for n in y:
         for k in range(r[n]):
@@ -104,8 +107,7 @@ def _controller_expected():
                     # k_PD ||S|| adds to S_e^T f in the numerator of (4.5)
                     k_pd=times(f_unit, power(S_unit, -1)), sigma_v=ONE, sigma_f=ONE, sigma_mu=ONE,
                     delta_mu=mu, Delta=mu, b=mu, eps_mu=mu, mu_initial=mu, Phi=S_unit,
-                    # theta_mu' = k_mu ||S|| u_bar g_mu with theta_mu in units of mu: k_mu = mu / (S T)   (4.7)
-                    k_mu=times(mu, power(S_unit, -1), dim(s=-1)), f_width=ONE, mu_width=ONE, hysteresis_initial=ONE,
+                    k_mu=ONE, f_width=ONE, mu_width=ONE, hysteresis_initial=ONE,
                     # the actuators' limits in the commands' units, their rates per second
                     beta_c_min=ONE, beta_c_max=ONE, beta_c_rate_limit=per_time(ONE), delta_e_min=ANGLE,
                     delta_e_max=ANGLE, delta_e_rate_limit=per_time(ANGLE), delta_e_actual=ANGLE, limited=ONE,
@@ -159,6 +161,6 @@ def test_the_dimensional_analysis_covers_every_registered_table():
 
 
 @pytest.mark.parametrize("model", sorted(REGISTERED))
-def test_every_variable_has_a_description_and_a_catalogued_unit(model):
+def test_every_variable_has_a_description_and_a_unit_the_build_reads(model):
     for v in REGISTERED[model]:
-        assert v.description and v.unit in CATALOGUE, v.name
+        assert v.description and lookup(v.unit), v.name

@@ -22,7 +22,6 @@ from hypersonic_cosim.fmu_runtime.toml_file import read_toml
 from .compiled import compiled_package
 from .native_controller import build_native_controller
 from .package import build_fmu, check_exposed
-from .units import CATALOGUE, lookup
 
 #: the rest of the exported controller's pythonfmu script (see hypersonic_cosim.builder.package.SCRIPT)
 _BODY = '''# The description is embedded, parsed (a Python literal: no TOML reader at instantiation): pythonfmu
@@ -34,19 +33,6 @@ from fmu_controller.description import parse_description  # noqa: E402
 
 DESCRIPTION = {data!r}
 {name} = globals().get("{name}") or controller_slave(parse_description(DESCRIPTION, "{name}.toml"))'''
-
-
-def _check_units(description):
-    """Every unit the description names is one the build can define (the catalogue's, or a derivative of one)."""
-    groups = (("outputs", description.outputs), ("commands", description.commands),
-              ("network_inputs", description.network_inputs))
-    for key, entries in groups:
-        for k, entry in enumerate(entries, 1):
-            try:
-                lookup(entry.unit)
-            except KeyError:
-                raise DescriptionError(f"{description.source}: {key}[{k}].unit: {entry.unit!r} is not a unit the "
-                                       f"build knows ({', '.join(CATALOGUE)}, or one of them per second^N)") from None
 
 
 #: the names the FMU's script binds (package.SCRIPT and _BODY above): a model_name among them would rebind one
@@ -92,7 +78,6 @@ def export_controller(description_path, destination, native=False):
         description.parameters().check()
     except InvalidParameterError as error:
         raise InvalidParameterError(f"{description_path}: [design]: {error}") from None
-    _check_units(description)
     if not native:  # the name binds the class of the pythonfmu script (the native FMU has none)
         _check_model_name(description)
     layout = controller_table(description)
@@ -114,4 +99,4 @@ def export_controller(description_path, destination, native=False):
         shipped = Path(work) / f"{name}.toml"  # the description as written, for the reader of the FMU
         shutil.copyfile(description_path, shipped)
         return build_fmu(name, "fmu_controller", _BODY.format(name=name, data=data),
-                         [compiled_package("fmu_controller"), shipped], layout.table, destination)
+                         [compiled_package("fmu_controller"), shipped], layout.table, destination, description.units)

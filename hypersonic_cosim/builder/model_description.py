@@ -11,7 +11,7 @@ the parameters and the inputs their output dependencies name).
 
 A variable table is a sequence of :class:`hypersonic_cosim.fmu_runtime.table.Variable` rows
 (each FMU package carries that module as ``<package>.fmi.table``): name,
-causality, unit (a name of :data:`hypersonic_cosim.builder.units.CATALOGUE`, "1" for
+causality, unit (a name in the grammar of :mod:`hypersonic_cosim.fmu_runtime.units`, "1" for
 dimensionless), description, start, min, max, type, variability, depends_on.
 Start values are written from the table with every digit (pythonfmu writes 16
 significant digits, which loses the last bit of some doubles), and the
@@ -19,7 +19,9 @@ table's causality and variability must be what pythonfmu registered.
 """
 from lxml import etree
 
-from .units import lookup
+from hypersonic_cosim.fmu_runtime.units import UnitError
+
+from .units import base_unit, lookup
 
 # FMI 2.0 fmiModelDescription children, in the order the schema requires
 _CHILD_ORDER = ("ModelExchange", "CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories",
@@ -31,15 +33,12 @@ def _number(value):
     return repr(float(value)) if isinstance(value, float) else str(int(value))
 
 
-def _unit_definitions(units):
+def _unit_definitions(units, declared):
     node = etree.Element("UnitDefinitions")
     for name in sorted(units):
-        unit = lookup(name)
+        unit = lookup(name, declared)
         unit_node = etree.SubElement(node, "Unit", name=name)
-        base = {k: str(v) for k, v in unit.exponents.items()}
-        if unit.factor != 1.0:
-            base["factor"] = repr(unit.factor)
-        etree.SubElement(unit_node, "BaseUnit", base)
+        etree.SubElement(unit_node, "BaseUnit", base_unit(unit))
         for display, factor, offset in unit.display:
             etree.SubElement(unit_node, "DisplayUnit", name=display, factor=repr(factor), offset=repr(offset))
     return node
@@ -54,8 +53,9 @@ def insert_in_order(root, node):
     root.append(node)
 
 
-def complete(xml_bytes, variables, derivatives=None):
-    """The completed model description (bytes) for pythonfmu's ``xml_bytes`` and the table ``variables``.
+def complete(xml_bytes, variables, derivatives=None, units=None):
+    """The completed model description (bytes) for pythonfmu's ``xml_bytes`` and the table ``variables``;
+    ``units`` {atom: BaseUnit}: the units a controller description declares, which its table's names use.
 
     ``derivatives`` {variable: state}, for a Model Exchange FMU (the native plant): each such variable is
     declared the derivative of its state and listed in ModelStructure's Derivatives (depending on every
@@ -73,9 +73,9 @@ def complete(xml_bytes, variables, derivatives=None):
     for scalar in scalars:
         row = table[scalar.get("name")]
         try:
-            unit = lookup(row.unit)
-        except KeyError:
-            raise ValueError(f"variable {row.name}: unit {row.unit!r} is not in the unit catalogue") from None
+            unit = lookup(row.unit, units)
+        except UnitError as error:
+            raise ValueError(f"variable {row.name}: {error}") from None
         if (scalar.get("causality"), scalar.get("variability")) != (row.causality, row.fmi_variability):
             raise ValueError(f"variable {row.name}: registered as {scalar.get('causality')} "
                              f"{scalar.get('variability')}, the table says {row.causality} {row.fmi_variability}")
@@ -94,7 +94,7 @@ def complete(xml_bytes, variables, derivatives=None):
         for bound in ("min", "max"):
             if getattr(row, bound) is not None:
                 typed.set(bound, _number(getattr(row, bound)))
-    insert_in_order(root, _unit_definitions({v.unit for v in variables if v.type == "Real"}))
+    insert_in_order(root, _unit_definitions({v.unit for v in variables if v.type == "Real"}, units))
 
     old = root.find("ModelStructure")
     root.remove(old)

@@ -51,7 +51,7 @@ def model_description(description):
     text = (f"{description.description}; native: the C core on the generic FMI 2.0 layer, equivalent to the "
             f"pythonfmu export (Co-Simulation)")
     return native_model_description(description.model_name, guid(description, table), text, table, SOURCE_FILES,
-                                    False, 60.0)
+                                    False, 60.0, units=description.units)
 
 
 def build_native_controller(description, destination, model_name=None):

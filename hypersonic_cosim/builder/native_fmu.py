@@ -67,10 +67,11 @@ REFERENCE_DESCRIPTION = ("Reference commands with exact derivatives, native (C, 
 
 
 def native_model_description(model_identifier, guid_text, description, table, source_files, model_exchange,
-                             stop_time, states_of=None):
+                             stop_time, states_of=None, units=None):
     """The modelDescription.xml (bytes) of a native FMU on the layer: Co-Simulation (and Model Exchange where
     ``model_exchange``), the layer's log categories, the variables of ``table`` by value reference = position,
-    completed by :func:`hypersonic_cosim.builder.model_description.complete` as every FMU's."""
+    completed by :func:`hypersonic_cosim.builder.model_description.complete` as every FMU's (``units``: the
+    units a controller description declares)."""
     root = etree.Element("fmiModelDescription", fmiVersion="2.0", modelName=model_identifier, guid=f"{{{guid_text}}}",
                          description=description, author="hypersonic-cosim", generationTool="hypersonic-cosim "
                          "hypersonic_cosim.builder.native_fmu", variableNamingConvention="structured",
@@ -96,7 +97,7 @@ def native_model_description(model_identifier, guid_text, description, table, so
                                   causality=v.causality, variability=v.fmi_variability)
         etree.SubElement(scalar, v.type)
     etree.SubElement(root, "ModelStructure")
-    return complete(etree.tostring(root), table, states_of)
+    return complete(etree.tostring(root), table, states_of, units)
 
 
 def model_description():

@@ -65,7 +65,7 @@ def _state_requirement(xml_bytes, name):
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8")
 
 
-def _complete_archive(fmu, variables):
+def _complete_archive(fmu, variables, units):
     """Replace modelDescription.xml in the archive ``fmu`` (zip entries cannot be replaced in place) and add the
     byte code of every Python module it runs from source.
 
@@ -81,7 +81,7 @@ def _complete_archive(fmu, variables):
     with zipfile.ZipFile(staging, "w", zipfile.ZIP_DEFLATED) as target, tempfile.TemporaryDirectory() as work:
         for info, data in entries:
             if info.filename == "modelDescription.xml":
-                data = _state_requirement(complete(data, variables), fmu.stem)
+                data = _state_requirement(complete(data, variables, units=units), fmu.stem)
             target.writestr(info.filename, data)
             folder, _, module = info.filename.rpartition("/")
             if (info.filename.startswith("resources/") and module.endswith(".py")
@@ -115,12 +115,13 @@ hold_script_globals(globals())
 '''
 
 
-def build_fmu(name, package, body, project_files, variables, destination):
+def build_fmu(name, package, body, project_files, variables, destination, units=None):
     """Build ``<destination>/<name>.fmu``: pythonfmu class ``name`` of the model package ``package``.
 
     ``body`` is the script's code after the globals are held: it must bind ``name`` to
     the class. ``project_files`` (folders or files) are shipped in resources/;
-    ``variables`` is the FMU's variable table. Returns the FMU's path; raises
+    ``variables`` is the FMU's variable table, ``units`` the units it names that a controller description
+    declares ({atom: BaseUnit}). Returns the FMU's path; raises
     :class:`FmuBuildError` listing fmpy's validation problems, if any.
     """
     destination = Path(destination)
@@ -144,7 +145,7 @@ def build_fmu(name, package, body, project_files, variables, destination):
                 del sys.modules[module]
     if fmu.name != f"{name}.fmu":
         raise FmuBuildError(f"pythonfmu named the FMU {fmu.name}, expected {name}.fmu")
-    _complete_archive(fmu, variables)
+    _complete_archive(fmu, variables, units)
     problems = validate_fmu(str(fmu))
     if problems:
         raise FmuBuildError(f"{fmu.name} fails validation:\n" + "\n".join(problems))

@@ -10,11 +10,10 @@ from pathlib import Path
 
 from lxml import etree
 
-from .units import CATALOGUE
+from .units import base_unit, lookup
 
 SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
-SSP_BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 def parameter_set(table, names, set_name):
@@ -32,11 +31,8 @@ def parameter_set(table, names, set_name):
             units.add(row.unit)
     definitions = etree.SubElement(root, f"{{{SSV}}}Units")
     for name in sorted(units):
-        unit = CATALOGUE[name]
-        base = {k: str(unit.exponents[k]) for k in SSP_BASE_UNITS if unit.exponents.get(k)}
-        if unit.factor != 1.0:
-            base["factor"] = repr(unit.factor)
-        etree.SubElement(etree.SubElement(definitions, f"{{{SSC}}}Unit", name=name), f"{{{SSC}}}BaseUnit", base)
+        etree.SubElement(etree.SubElement(definitions, f"{{{SSC}}}Unit", name=name), f"{{{SSC}}}BaseUnit",
+                         base_unit(lookup(name)))
     etree.indent(root)
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 

@@ -11,15 +11,15 @@ import sys
 import types
 
 #: the runtime's modules a model core may import (pure Python, no state): one module object for every package
-SHARED = ("table", "toml_file")
+SHARED = ("table", "toml_file", "units")
 
 
 def lend(package):
     """Make this runtime the subpackage ``fmi`` of the FMU package ``package``, which carries no copy of it.
 
-    ``table`` and ``toml_file`` are this package's own modules (one ``Variable`` class everywhere); a
-    module imported later (``slave``, which imports pythonfmu) loads on first use as the package's own
-    module, as it does inside an FMU.
+    ``table``, ``toml_file`` and ``units`` are this package's own modules (one ``Variable`` class, one
+    ``UnitError`` everywhere); a module imported later (``slave``, which imports pythonfmu) loads on first use
+    as the package's own module, as it does inside an FMU.
     """
     import importlib
     alias = types.ModuleType(f"{package}.fmi", __doc__)

@@ -16,7 +16,7 @@ DEFAULT_VARIABILITY = {"parameter": "fixed", "calculatedParameter": "fixed", "in
 class Variable(NamedTuple):
     """One FMI variable.
 
-    ``unit`` names a unit of ``hypersonic_cosim.builder.units.CATALOGUE`` ("1": dimensionless);
+    ``unit`` is a name in the grammar of :mod:`hypersonic_cosim.fmu_runtime.units` ("1": dimensionless);
     ``start`` is required for parameters and inputs; ``min``/``max`` are inclusive
     bounds or None; ``depends_on`` lists, for an output, the inputs it depends on
     within a step (empty: none); ``core`` says which field of the model core's
