@@ -61,7 +61,7 @@ class Signals(NamedTuple):
     g_f: tuple             #: f basis at the network input (N_f,)
     g_mu: tuple            #: mu basis at the network input (N_mu,)
     terms: InputTerms      #: the input-only part, for reuse
-    u_law: tuple           #: the law's command before the actuators' limits
+    u_law: tuple           #: the law's command before the actuators' limits (T w with a command transform)
     limited: bool          #: whether a limit changed it (the weights then stay: anti-windup)
     law_terms: InputTerms  #: the surfaces and known terms the law used (with the integral term, if any)
 
@@ -90,6 +90,10 @@ class AdaptiveSlidingController:
         self.previous_command = None  #: the last command (or the actuators' positions at the start), or None
         self.last_step = p.first_step  #: the communication step the rate limits assume [s]
         self._channels = tuple(zip(range(p.outputs), p.relative_degrees, p.bandwidths))
+        T, m = p.command_transform, p.outputs
+        #: the command transform's rows (u = T w), or () for none: the law's w is then the command itself
+        self._transform = tuple(T[j * m:(j + 1) * m] for j in range(m)) if T else ()
+        self._mixing = tuple(zip(*self._transform))  #: T^T's rows: what the law's surfaces are mixed by
         #: measurement = 1: per output, the differentiator of order r_i - 1 (None for r_i = 1: y alone)
         extra = p.differentiator_extra_order
         self.differentiators = tuple(Differentiator(r - 1 + extra, L) if r - 1 + extra > 0 else None
@@ -169,13 +173,19 @@ class AdaptiveSlidingController:
         return matvec(theta_f, g_f), self.params.mu_initial + dot(theta_mu, g_mu)
 
     def _law_terms(self, terms):
-        """``terms`` with the optional integral term: S -> sigma = S + k_I int S dt, v -> v + k_I S (section 11)."""
-        if not self._integrating:
+        """``terms`` as the law uses them: with the optional integral term S -> sigma = S + k_I int S dt and
+        v -> v + k_I S (section 11); with a command transform T both then mixed by T^T (section 13), so that the
+        law's plant, T^T S' = T^T (f + v) + (T^T B T) w, has a gain congruent to B."""
+        if not (self._integrating or self._transform):
             return terms
-        sigma = integral_surface(terms.S, self.integral, self.params.k_I)
-        v = integral_known_term(terms.v, terms.S, self.params.k_I)
-        size = norm(sigma)
-        return terms._replace(S=sigma, S_norm=size, S_e=sliding_direction(sigma, size), v=v, v_norm=norm(v))
+        S, v = terms.S, terms.v
+        if self._integrating:
+            S = integral_surface(terms.S, self.integral, self.params.k_I)
+            v = integral_known_term(terms.v, terms.S, self.params.k_I)
+        if self._transform:
+            S, v = matvec(self._mixing, S), matvec(self._mixing, v)
+        size = norm(S)
+        return terms._replace(S=S, S_norm=size, S_e=sliding_direction(S, size), v=v, v_norm=norm(v))
 
     def law(self, terms):
         """The command and diagnostics for ``terms`` with the current weights; the state is not changed."""
@@ -186,6 +196,8 @@ class AdaptiveSlidingController:
         u_bar, mu_c = self._effort(terms, f_a, mu_a, sign)
         rho = rho_switch(mu_a, p.b, p.delta_mu, p.Delta)
         u_law = control(u_bar, terms.S, p.Phi, terms.S_norm)
+        if self._transform:  # u = T w: the law sees T^T f + (T^T B T) w (docs/derivation.md, section 13)
+            u_law = matvec(self._transform, u_law)
         u = self.limited(u_law)
         return Signals(u, terms.S, terms.S_norm, terms.v, terms.errors, f_a, mu_a, mu_c, sign, u_bar, rho, terms.g_f,
                        terms.g_mu, plain, u_law, u != u_law, terms)
@@ -214,16 +226,24 @@ class AdaptiveSlidingController:
         """Estimators off: the law (4.4)-(4.5) with f^a = f and mu^a = S_e^T B S_e, and law (2.8).
 
         Returns (u of (4.4) with the exact estimates, u of (2.8)); with sigma_v =
-        sigma_f = delta_mu = 0 and ||S|| > Phi the two coincide.
+        sigma_f = delta_mu = 0 and ||S|| > Phi the two coincide. With a command transform T
+        the law's plant is T^T S' = T^T (f + v) + (T^T B T) w: both laws take the mixed surfaces,
+        known terms and drift and T^T B T for B (mu = S_e^T (T^T B T) S_e), and both commands are u = T w.
         """
         errors, S, v = self._surfaces(outputs, references)
-        S_norm = norm(S)
-        terms = InputTerms(errors, S, S_norm, sliding_direction(S, S_norm), v, norm(v), (), ())
         B = tuple(tuple(float(b) for b in row) for row in B)
         f = tuple(float(x) for x in f)
+        T = self._transform
+        if T:  # the law's plant: T^T S' = T^T (f + v) + (T^T B T) w
+            mixed = tuple(tuple(dot(mix, column) for column in zip(*B)) for mix in self._mixing)  # T^T B
+            B = tuple(tuple(dot(row, column) for column in zip(*T)) for row in mixed)  # (T^T B) T
+            S, v, f = (matvec(self._mixing, x) for x in (S, v, f))
+        S_norm = norm(S)
+        terms = InputTerms(errors, S, S_norm, sliding_direction(S, S_norm), v, norm(v), (), ())
         mu = quadratic_form(terms.S_e, B)
         u_bar, _ = self._effort(terms, f, mu, self.hysteresis.peek(mu))
-        return control(u_bar, S, self.params.Phi), known_model_control(S, f, v, B, self.params.k_pd)
+        laws = control(u_bar, S, self.params.Phi), known_model_control(S, f, v, B, self.params.k_pd)
+        return tuple(matvec(T, w) for w in laws) if T else laws
 
     # -- adaptation -------------------------------------------------------
     def weight_rates(self, signals, theta_f=None, theta_mu=None):

@@ -2,7 +2,8 @@
 
 Units follow the loop: S_i has the unit of y_i^(r_i - 1), f and v of y_i^(r_i),
 B and mu of y_i^(r_i) per unit command (the law treats u as a vector of
-numbers). For the winged-cone loop (y = V, h; r = 3, 4; u = beta_c, delta_e)
+numbers; with a command transform T, u = T w, the law's w_i is in units of y_i^(r_i)
+and mu a number). For the winged-cone loop (y = V, h; r = 3, 4; u = beta_c, delta_e)
 both surfaces are in ft/s^3 (V'' and h'''), so ||S|| and Phi are too, and f,
 v and mu are in ft/s^4.
 """
@@ -13,6 +14,10 @@ from .differentiator import GAINS
 from .errors import InvalidParameterError
 
 MAX_DIFFERENTIATOR_ORDER = max(GAINS)
+
+#: the largest cond(T) = ||T|| ||T^-1|| (infinity norm) of a command transform: 1/cond(T) is T's relative
+#: distance to a singular matrix (Gastinel-Kahan), so beyond it T nearly loses a direction of the law's w
+MAX_TRANSFORM_CONDITION = 1e8
 
 # which fields must be > 0 and which may be 0 (a modification switched off)
 _POSITIVE = ("k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width")
@@ -52,6 +57,10 @@ class ControllerParameters:
     command_min: tuple = ()     #: per command, the actuator's range [units of the command]; () for none
     command_max: tuple = ()
     command_rate: tuple = ()    #: per command, largest |du/dt| [units of the command per s]; 0 for none
+    #: the command transform T, m x m row by row: u_j = sum_i T[j m + i] w_i, w = u_bar S_1 the law's
+    #: command (w_i paired with output i, in units of y_i^(r_i)); () for none (u = w)
+    #: [units of u_j per unit of y_i^(r_i)]
+    command_transform: tuple = ()
     first_step: float = 1e-3    #: the step the rate limits assume before the first step [s]
     max_step: float = 1e-3      #: the largest communication step the design is verified for [s]
     k_I: tuple = ()             #: per output, gain of the optional integral term [1/s]; 0 (or ()): the paper's law
@@ -113,6 +122,15 @@ class ControllerParameters:
                                         f"{self.command_max!r}")
         if not all(rate >= 0 for rate in self.command_rate):
             raise InvalidParameterError(f"command_rate = {self.command_rate!r} must be >= 0 (0: no rate limit)")
+        if self.command_transform:
+            if len(self.command_transform) != m * m:
+                raise InvalidParameterError(f"command_transform has {len(self.command_transform)} entries, must "
+                                            f"hold {m} x {m} = {m * m} (row by row)")
+            cond = transform_condition(self.command_transform, m)
+            if not cond <= MAX_TRANSFORM_CONDITION:
+                raise InvalidParameterError(f"command_transform = {self.command_transform!r} is singular or badly "
+                                            f"conditioned: cond = {cond:.3g} (infinity norm) must be at most "
+                                            f"{MAX_TRANSFORM_CONDITION:.0e}")
         for name in ("first_step", "max_step"):
             if not getattr(self, name) > 0:
                 raise InvalidParameterError(f"{name} = {getattr(self, name)!r} s must be > 0")
@@ -143,3 +161,41 @@ class ControllerParameters:
         if not self.b > bound:
             raise InvalidParameterError(f"b = {self.b!r} must exceed 2 (delta_mu + eps_mu) + Delta = {bound:.6g}")
         return self
+
+
+def transform_condition(T, m):
+    """cond(T) = ||T|| ||T^-1|| in the infinity norm of the m x m matrix T given row by row (flat); inf where T
+    is singular or the elimination overflows. T^-1 by Gauss-Jordan elimination with partial pivoting, operation
+    for operation as the C core's transform_condition (controller_core.c): both refuse the same T, in the same
+    words."""
+    a = [[float(x) for x in T[j * m:(j + 1) * m]] + [1.0 if k == j else 0.0 for k in range(m)] for j in range(m)]
+    norm_T = _infinity_norm(row[:m] for row in a)
+    for k in range(m):
+        pivot = k
+        for j in range(k + 1, m):
+            if abs(a[j][k]) > abs(a[pivot][k]):
+                pivot = j
+        if a[pivot][k] == 0.0:
+            return math.inf
+        a[k], a[pivot] = a[pivot], a[k]
+        p = a[k][k]
+        a[k] = [x / p for x in a[k]]
+        for j in range(m):
+            if j != k:
+                factor = a[j][k]
+                a[j] = [x - factor * y for x, y in zip(a[j], a[k])]
+    inverse = [row[m:] for row in a]
+    if not all(math.isfinite(x) for row in inverse for x in row):
+        return math.inf
+    return norm_T * _infinity_norm(inverse)
+
+
+def _infinity_norm(rows):
+    """max_j sum_i |a_ji|, each sum from left to right as the C core takes it (no fsum: it raises on overflow)."""
+    largest = 0.0
+    for row in rows:
+        total = 0.0
+        for x in row:
+            total += abs(x)
+        largest = total if total > largest else largest
+    return largest

@@ -8,9 +8,10 @@ recorded inputs (by value reference, as an FMI layer holds them) and every outpu
 Python's: within 1e-12 of each signal's largest magnitude (the issue's bound) and, on this platform, where
 both use the same libm, bit for bit (measured so; a regrouped sum fails it). Cases: the paper scenario over
 its 60 s, the integral option and the measurement mode over 10 s, the coupled masses, three outputs
-(r = 1, 2, 2) and one output of relative degree 4 measured alone. The core's state, a flat array of doubles,
-equals the Python core's state and is restored bit for bit; invalid parameters and non-finite inputs are
-refused with the Python core's messages.
+(r = 1, 2, 2), one output of relative degree 4 measured alone and a command transform u = T w (the
+ill-conditioned plant of tests/test_command_transform.py). The core's state, a flat array of doubles,
+equals the Python core's state and is restored bit for bit; invalid parameters (a singular command transform
+among them) and non-finite inputs are refused with the Python core's messages.
 """
 import ctypes
 import math
@@ -21,6 +22,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from test_command_transform import IllConditioned
+from test_command_transform import description as ill_conditioned
 from test_export import THREE_OUTPUTS, _rates, _references
 
 from hypersonic_cosim.builder.controller_c import write
@@ -393,6 +396,8 @@ CASES = {
     "three_outputs": lambda: _case(parse_description(tomllib.loads(THREE_OUTPUTS), "three_axis.toml"), ThreeAxis()),
     "one_output_measured": lambda: _case(parse_description(tomllib.loads(ONE_OUTPUT), "fourth_order.toml"),
                                          FourthOrder()),
+    # a command transform (u = T w, tests/test_command_transform.py), from far enough to meet the limits
+    "transform": lambda: _case(ill_conditioned(), IllConditioned((1.0, 0.0, -0.5, 0.0))),
 }
 #: the steps at which the state is saved and compared (and restored from)
 SAVE_AT = 2500
@@ -452,11 +457,12 @@ def test_every_output_equals_the_python_cores(libraries, recordings, name):
     # the loop exercised what the case is for: adaptation outside the dead zone, and the limits
     S_norm, limited = r.outputs[:, r.output_names.index("S_norm")], r.outputs[:, r.output_names.index("limited")]
     assert (S_norm > r.record.Phi).any() and (S_norm <= r.record.Phi).any()
-    if name in ("paper", "integral", "measurement"):
+    if name in ("paper", "integral", "measurement", "transform"):
         assert limited.any()
 
 
-@pytest.mark.parametrize("name", ["paper", "integral", "measurement", "three_outputs", "one_output_measured"])
+@pytest.mark.parametrize("name", ["paper", "integral", "measurement", "three_outputs", "one_output_measured",
+                                  "transform"])
 def test_the_state_is_the_python_cores_and_restores_bit_for_bit(libraries, recordings, name):
     r = recordings(name)
     lib = libraries(r.description)
@@ -541,6 +547,19 @@ def test_invalid_parameters_are_refused_with_the_python_message(libraries, setti
         record.check()
     with pytest.raises(ValueError) as native:
         Native(libraries(winged_cone()), controller_table(winged_cone()).table, record)
+    assert str(native.value) == str(python.value)
+
+
+@pytest.mark.parametrize("T", [(1.0, 2.0, 2.0, 4.0), (1.0, 2.0, 2.0, 4.0 + 1e-9), (12.0, 3.0, 3.0, math.nan),
+                               (1e-300, 0.0, 0.0, 1e300)])
+def test_a_singular_or_non_finite_transform_is_refused_with_the_python_message(libraries, T):
+    from hypersonic_cosim.fmu_controller.errors import InvalidParameterError
+    description = ill_conditioned()
+    record = replace(description.parameters(), command_transform=T)
+    with pytest.raises(InvalidParameterError) as python:
+        record.check()
+    with pytest.raises(ValueError) as native:
+        Native(libraries(description), controller_table(description).table, record)
     assert str(native.value) == str(python.value)
 
 

@@ -5,8 +5,9 @@ Each case records, along a closed loop of the Python core (tests/test_controller
 inputs the controller sees at every step; both FMUs are fed that input sequence (set the inputs, read every output,
 step) and every output of the native FMU is compared with the pythonfmu FMU's: within 1e-12 of each signal's largest
 magnitude (the issue's bound) and, on this platform, bit for bit. Cases: the paper scenario over its 60 s, the
-integral option and the measurement mode over 10 s (set as FMU parameters), the coupled masses, and the three-output
-description of tests/test_export.py (exported here both ways by ``hypersonic-cosim export-controller``). Also: the
+integral option and the measurement mode over 10 s (set as FMU parameters), the coupled masses, the three-output
+description of tests/test_export.py and the command transform of tests/test_command_transform.py (both exported here
+both ways by ``hypersonic-cosim export-controller``). Also: the
 archives (sources, buildDescription.xml, both binaries, the DLL's exports and imports), the interface equal to the
 pythonfmu FMU's, FMU state save/restore/serialize bit for bit, and the refusals (invalid parameters at
 initialization with the Python FMU's message, a non-finite input at set).
@@ -20,6 +21,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
+from test_command_transform import ILL_CONDITIONED
 from test_controller_native_core import BOUND, CASES, Recording
 from test_export import COMMAND, THREE_OUTPUTS
 from test_native_layer import check_win64_dll
@@ -34,7 +36,9 @@ FMUS = {"paper": ("AdaptiveSlidingController", "AdaptiveSlidingControllerNative"
         "integral": ("AdaptiveSlidingController", "AdaptiveSlidingControllerNative"),
         "measurement": ("AdaptiveSlidingController", "AdaptiveSlidingControllerNative"),
         "coupled_masses": ("MassesController", "MassesControllerNative"),
-        "three_outputs": ("ThreeAxis", "ThreeAxis")}
+        "three_outputs": ("ThreeAxis", "ThreeAxis"), "transform": ("IllConditioned", "IllConditioned")}
+#: the cases whose FMUs are exported here both ways: their description
+EXPORTED = {"three_outputs": THREE_OUTPUTS, "transform": ILL_CONDITIONED}
 
 
 def _parameters(name):
@@ -42,28 +46,35 @@ def _parameters(name):
 
 
 @pytest.fixture(scope="module")
-def three_axis(tmp_path_factory):
-    """ThreeAxis.fmu exported natively (the default) and with --pythonfmu: {"native": path, "pythonfmu": path}."""
-    folder = tmp_path_factory.mktemp("three_axis")
-    description = folder / "three_axis.toml"
-    description.write_text(THREE_OUTPUTS)
+def exported(tmp_path_factory):
+    """case -> its FMU exported natively (the default) and with --pythonfmu, {"native": path, "pythonfmu": path};
+    made once per case."""
     made = {}
-    for kind, options in (("native", []), ("pythonfmu", ["--pythonfmu"])):
-        out = folder / kind
-        done = subprocess.run([COMMAND, "export-controller", str(description), "--out", str(out), *options],
-                              capture_output=True, text=True, timeout=300)
-        assert done.returncode == 0, done.stderr
-        assert done.stdout.strip() == f"{out / 'ThreeAxis.fmu'} (fmpy validate: no problems)"
-        made[kind] = out / "ThreeAxis.fmu"
-    return made
+
+    def export(name):
+        if name not in made:
+            folder = tmp_path_factory.mktemp(name)
+            description = folder / f"{name}.toml"
+            description.write_text(EXPORTED[name])
+            fmu = f"{FMUS[name][0]}.fmu"
+            made[name] = {}
+            for kind, options in (("native", []), ("pythonfmu", ["--pythonfmu"])):
+                out = folder / kind
+                done = subprocess.run([COMMAND, "export-controller", str(description), "--out", str(out), *options],
+                                      capture_output=True, text=True, timeout=300)
+                assert done.returncode == 0, done.stderr
+                assert done.stdout.strip() == f"{out / fmu} (fmpy validate: no problems)"
+                made[name][kind] = out / fmu
+        return made[name]
+    return export
 
 
 @pytest.fixture(scope="module")
-def fmus(built_fmus, three_axis):
+def fmus(built_fmus, exported):
     """case -> (pythonfmu FMU, native FMU)."""
     def pair(name):
-        if name == "three_outputs":
-            return three_axis["pythonfmu"], three_axis["native"]
+        if name in EXPORTED:
+            return exported(name)["pythonfmu"], exported(name)["native"]
         python, native = FMUS[name]
         return built_fmus[f"{python}.fmu"], built_fmus[f"{native}.fmu"]
     return pair
@@ -106,7 +117,7 @@ def _deviation(native, python):
 
 # -- the archives ---------------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name", ["paper", "coupled_masses", "three_outputs"])
+@pytest.mark.parametrize("name", ["paper", "coupled_masses", "three_outputs", "transform"])
 def test_a_valid_source_fmu_with_both_binaries_and_the_pythonfmu_fmus_interface(fmus, name, tmp_path):
     python, native = fmus(name)
     assert validate_fmu(str(native)) == []

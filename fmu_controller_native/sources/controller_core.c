@@ -103,6 +103,15 @@ static double dot(const double *a, const double *b, int n) {
 
 static double norm(const double *a, int n) { return sqrt(dot(a, a, n)); }
 
+/* (T^T x)_col for the n x n matrix T in rows: reductions.dot of T's column col with x */
+static double column_dot(const double *T, int col, const double *x, int n) {
+    fsum_acc acc;
+    int j;
+    fsum_start(&acc);
+    for (j = 0; j < n; j++) fsum_add(&acc, T[(size_t)j * (size_t)n + (size_t)col] * x[j]);
+    return fsum_result(&acc);
+}
+
 /* -- the core's data ------------------------------------------------------------------------------------ */
 typedef struct {
     int size;            /* N */
@@ -120,9 +129,9 @@ typedef struct {
 
 struct ctrl_core {
     /* design */
-    int m, dim, sum_r, integrating, has_range, has_rate;
+    int m, dim, sum_r, integrating, has_range, has_rate, has_transform;
     int *r, *f_nodes, *mu_nodes, *centre_at_start;
-    double *lambda, *k_f, *k_I, *lipschitz, *cmin, *cmax, *crate, *nominal_centre, *scale, *weights;
+    double *lambda, *k_f, *k_I, *lipschitz, *cmin, *cmax, *crate, *transform, *nominal_centre, *scale, *weights;
     int *weight_at;      /* per output, where its surface weights start in weights (r_i each) */
     int *measured_at;    /* per output, where its measurements start in the flat input (and in errors) */
     int *reference_at;
@@ -138,7 +147,7 @@ struct ctrl_core {
     double S_norm, v_norm, lS_norm, lv_norm;
     int terms_valid;
     /* the signals of the last law */
-    double *u, *u_law, *f_a, *work, *drift, mu_a, mu_c, u_bar, rho;
+    double *u, *u_law, *w, *f_a, *work, *drift, mu_a, mu_c, u_bar, rho;
     int sign, limited, signals_valid;
     char message[CTRL_MESSAGE_SIZE];
 };
@@ -225,6 +234,59 @@ static int all_finite(const double *x, int n) {
     return 1;
 }
 
+/* parameters.MAX_TRANSFORM_CONDITION */
+#define MAX_TRANSFORM_CONDITION 1e8
+
+/* parameters._infinity_norm of the n x n block at a (rows of `stride`): each row summed from the left */
+static double infinity_norm(const double *a, int n, int stride) {
+    double largest = 0.0;
+    int j, k;
+    for (j = 0; j < n; j++) {
+        double total = 0.0;
+        for (k = 0; k < n; k++) total = total + fabs(a[(size_t)j * (size_t)stride + (size_t)k]);
+        largest = total > largest ? total : largest;
+    }
+    return largest;
+}
+
+/* parameters.transform_condition: cond(T) in the infinity norm (inf: singular, or the elimination overflows),
+ * T^-1 by Gauss-Jordan elimination with partial pivoting on [T | I]; -1 when memory runs out */
+static double transform_condition(const double *T, int m) {
+    int n = 2 * m, j, k, col, pivot;
+    double *a = malloc(sizeof(double) * (size_t)m * (size_t)n), norm_T, cond;
+    if (!a) return -1.0;
+    for (j = 0; j < m; j++)
+        for (k = 0; k < n; k++) a[j * n + k] = k < m ? T[j * m + k] : k - m == j ? 1.0 : 0.0;
+    norm_T = infinity_norm(a, m, n);
+    for (k = 0; k < m; k++) {
+        double p;
+        for (pivot = k, j = k + 1; j < m; j++)
+            if (fabs(a[j * n + k]) > fabs(a[pivot * n + k])) pivot = j;
+        if (a[pivot * n + k] == 0.0) {
+            free(a);
+            return INFINITY;
+        }
+        for (col = 0; col < n; col++) {  /* swap rows k and pivot */
+            double t = a[k * n + col];
+            a[k * n + col] = a[pivot * n + col];
+            a[pivot * n + col] = t;
+        }
+        p = a[k * n + k];
+        for (col = 0; col < n; col++) a[k * n + col] = a[k * n + col] / p;
+        for (j = 0; j < m; j++)
+            if (j != k) {
+                double factor = a[j * n + k];
+                for (col = 0; col < n; col++) a[j * n + col] = a[j * n + col] - factor * a[k * n + col];
+            }
+    }
+    cond = norm_T * infinity_norm(a + m, m, n);
+    for (j = 0; j < m; j++)
+        for (k = m; k < n; k++)
+            if (!isfinite(a[j * n + k])) cond = INFINITY;
+    free(a);
+    return cond;
+}
+
 int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
     static const char *const positive[] = {"k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width"};
     static const char *const non_negative[] = {"sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu"};
@@ -239,7 +301,8 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
         {"f_width", &p->f_width, 0}, {"mu_width", &p->mu_width, 0},
         {"network_centre", p->network_centre, p->dimension}, {"network_scale", p->network_scale, p->dimension},
         {"command_min", p->command_min, p->outputs}, {"command_max", p->command_max, p->outputs},
-        {"command_rate", p->command_rate, p->outputs}, {"first_step", &p->first_step, 0},
+        {"command_rate", p->command_rate, p->outputs},
+        {"command_transform", p->command_transform, p->outputs * p->outputs}, {"first_step", &p->first_step, 0},
         {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"lipschitz", p->lipschitz, p->outputs}};
     writer w;
     int m = p->outputs, k, j, top;
@@ -321,6 +384,20 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
             put_reals(&w, p->command_rate, m);
             REFUSE(" must be >= 0 (0: no rate limit)");
         }
+    if (p->command_transform) {
+        double cond = transform_condition(p->command_transform, m);
+        if (cond < 0.0) REFUSE("out of memory for the check of command_transform");
+        if (!(cond <= MAX_TRANSFORM_CONDITION)) {
+            put(&w, "command_transform = ");
+            put_reals(&w, p->command_transform, m * m);
+            put(&w, " is singular or badly conditioned: cond = ");
+            if (isfinite(cond))
+                put(&w, "%.3g", cond);
+            else
+                put_real(&w, cond);  /* Python's format: inf */
+            REFUSE(" (infinity norm) must be at most %.0e", MAX_TRANSFORM_CONDITION);
+        }
+    }
     for (j = 0; j < 2; j++) {
         double step = j ? p->max_step : p->first_step;
         if (!(step > 0)) {
@@ -417,13 +494,13 @@ void ctrl_free(ctrl_core *c) {
     if (!c) return;
     free(c->r); free(c->f_nodes); free(c->mu_nodes); free(c->centre_at_start);
     free(c->lambda); free(c->k_f); free(c->k_I); free(c->lipschitz); free(c->cmin); free(c->cmax);
-    free(c->crate); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
+    free(c->crate); free(c->transform); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
     free(c->measured_at); free(c->reference_at); free(c->f.centres); free(c->mu.centres);
     free(c->centre); free(c->theta_f); free(c->theta_mu); free(c->previous); free(c->integral);
     free(c->previous_known); free(c->diff);
     free(c->errors); free(c->S); free(c->S_e); free(c->v); free(c->samples); free(c->g_f); free(c->g_mu);
     free(c->lS); free(c->lS_e); free(c->lv); free(c->z); free(c->d); free(c->measured);
-    free(c->u); free(c->u_law); free(c->f_a); free(c->work); free(c->drift);
+    free(c->u); free(c->u_law); free(c->w); free(c->f_a); free(c->work); free(c->drift);
     free(c);
 }
 
@@ -481,10 +558,11 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->cmin = reals((size_t)m);
     c->cmax = reals((size_t)m);
     c->crate = reals((size_t)m);
+    c->transform = reals((size_t)m * (size_t)m);
     c->nominal_centre = reals((size_t)dim);
     c->scale = reals((size_t)dim);
     c->weights = reals((size_t)sum_w);
-    if (!c->lambda || !c->k_f || !c->k_I || !c->lipschitz || !c->cmin || !c->cmax || !c->crate
+    if (!c->lambda || !c->k_f || !c->k_I || !c->lipschitz || !c->cmin || !c->cmax || !c->crate || !c->transform
         || !c->nominal_centre || !c->scale || !c->weights)
         goto out_of_memory;
     copy_reals(c->lambda, p->bandwidths, m, 0.0);
@@ -494,6 +572,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     copy_reals(c->cmin, p->command_min, m, 0.0);
     copy_reals(c->cmax, p->command_max, m, 0.0);
     copy_reals(c->crate, p->command_rate, m, 0.0);
+    copy_reals(c->transform, p->command_transform, m * m, 0.0);
     copy_reals(c->nominal_centre, p->network_centre, dim, 0.0);
     copy_reals(c->scale, p->network_scale, dim, 0.0);
     for (k = 0; k < m; k++) surface_weights(c->weights + c->weight_at[k], c->r[k], c->lambda[k]);
@@ -502,6 +581,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
         if (c->k_I[k] != 0.0) c->integrating = 1;  /* any(k_I) */
     c->has_range = p->command_min != NULL;
     c->has_rate = p->command_rate != NULL;
+    c->has_transform = p->command_transform != NULL;
     c->k_pd = p->k_pd;
     c->sigma_v = p->sigma_v;
     c->sigma_f = p->sigma_f;
@@ -543,12 +623,13 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->d = reals((size_t)dim);
     c->u = reals((size_t)m);
     c->u_law = reals((size_t)m);
+    c->w = reals((size_t)m);
     c->f_a = reals((size_t)m);
     c->work = reals((size_t)work);
     c->drift = reals(2 * (size_t)m);
     if (!c->centre || !c->theta_f || !c->theta_mu || !c->previous || !c->previous_known || !c->integral
         || !c->diff || !c->errors || !c->measured || !c->S || !c->S_e || !c->v || !c->samples || !c->lS
-        || !c->lS_e || !c->lv || !c->g_f || !c->g_mu || !c->z || !c->d || !c->u || !c->u_law || !c->f_a
+        || !c->lS_e || !c->lv || !c->g_f || !c->g_mu || !c->z || !c->d || !c->u || !c->u_law || !c->w || !c->f_a
         || !c->work || !c->drift)
         goto out_of_memory;
     copy_reals(c->centre, p->network_centre, dim, 0.0);
@@ -711,11 +792,18 @@ int ctrl_law(ctrl_core *c) {
         snprintf(c->message, sizeof c->message, "the law needs the terms of valid inputs");
         return 1;
     }
-    /* _law_terms: sigma = S + k_I int S dt, v + k_I S with the integral option */
-    if (c->integrating) {
+    /* _law_terms: sigma = S + k_I int S dt, v + k_I S with the integral option; then, with a command transform,
+     * both mixed by T^T (each entry correctly rounded, reductions.matvec over T's columns) */
+    if (c->integrating || c->has_transform) {
         for (k = 0; k < m; k++) {
-            c->lS[k] = c->S[k] + c->k_I[k] * c->integral[k];
-            c->lv[k] = c->v[k] + c->k_I[k] * c->S[k];
+            c->lS[k] = c->integrating ? c->S[k] + c->k_I[k] * c->integral[k] : c->S[k];
+            c->lv[k] = c->integrating ? c->v[k] + c->k_I[k] * c->S[k] : c->v[k];
+        }
+        if (c->has_transform) {
+            memcpy(c->w, c->lS, sizeof(double) * (size_t)m);
+            for (k = 0; k < m; k++) c->lS[k] = column_dot(c->transform, k, c->w, m);
+            memcpy(c->w, c->lv, sizeof(double) * (size_t)m);
+            for (k = 0; k < m; k++) c->lv[k] = column_dot(c->transform, k, c->w, m);
         }
         c->lS_norm = norm(c->lS, m);
         sliding_direction(c->lS, c->lS_norm, c->lS_e, m);
@@ -737,6 +825,10 @@ int ctrl_law(ctrl_core *c) {
     /* control: u = u_bar S_1, S_1 = S / max(||S||, Phi) */
     scale = c->lS_norm > c->Phi ? c->lS_norm : c->Phi;
     for (k = 0; k < m; k++) c->u_law[k] = c->u_bar * (c->lS[k] / scale);
+    if (c->has_transform) {  /* u = T w, each row correctly rounded (reductions.matvec) */
+        memcpy(c->w, c->u_law, sizeof(double) * (size_t)m);
+        for (k = 0; k < m; k++) c->u_law[k] = dot(c->transform + (size_t)k * (size_t)m, c->w, m);
+    }
     limited(c, c->u_law, c->u);
     c->limited = 0;
     for (k = 0; k < m; k++)

@@ -4,10 +4,11 @@
  * modules it uses), so that every output equals the Python's to rounding (tests/test_controller_native_core.py
  * measures it): general in m outputs of relative degrees r_i, Gaussian networks over a tensor grid, the
  * adaptation's RK4 step over a communication step with the inputs held, hysteresis sign, dead zone,
- * sigma-modification, actuator limits with the freeze, the integral option and the measurement mode with
- * Levant differentiators. Every sum the Python takes with math.fsum is correctly rounded here too
- * (ctrl_fsum, Shewchuk's algorithm as CPython implements it). No FMI here: an FMI layer calls these functions
- * with the values it holds by value reference (the generated controller_description.h says where they are).
+ * sigma-modification, the optional command transform u = T w, actuator limits with the freeze, the integral
+ * option and the measurement mode with Levant differentiators. Every sum the Python takes with math.fsum is
+ * correctly rounded here too (ctrl_fsum, Shewchuk's algorithm as CPython implements it). No FMI here: an FMI
+ * layer calls these functions with the values it holds by value reference (the generated
+ * controller_description.h says where they are).
  *
  * Inputs, flat: measured = per output (y_i, ..., y_i^(r_i - 1)) one after the other (sum r_i values),
  * references = per output (y_d,i, ..., y_d,i^(r_i)) (sum (r_i + 1) values), network = the networks' input.
@@ -22,7 +23,7 @@
 /* The design constants (the Python's ControllerParameters, same names). Arrays are read at ctrl_new only
  * (the core copies them); NULL for an optional array: k_I (none: the paper's law), lipschitz (only needed
  * with measurement = 1), centre_at_start (all 0), command_min and command_max (no range), command_rate (no
- * rate limit). */
+ * rate limit), command_transform (none: the command is the law's w). */
 typedef struct {
     int outputs;                      /* m */
     int dimension;                    /* number of network inputs */
@@ -42,6 +43,7 @@ typedef struct {
     const double *command_min;        /* m, or NULL */
     const double *command_max;        /* m, or NULL */
     const double *command_rate;       /* m, or NULL */
+    const double *command_transform;  /* m x m row by row, u_j = sum_i T[j m + i] w_i; or NULL */
     double first_step, max_step;      /* [s] */
     const double *k_I;                /* m, or NULL */
     int measurement;                  /* 0: derivatives supplied; 1: estimated by differentiators */

@@ -8,8 +8,9 @@ pythonfmu assigns them, so the two FMUs are interchangeable): names, units, caus
 where the core's grouped inputs and its outputs sit by value reference; and ``ctrl_parameters_from``, which
 fills the core's :c:type:`ctrl_parameters` from the parameters' values, each field from the parameter the
 table maps to it (the fields the table does not expose, r_i and the differentiators' extra order, are the
-description's constants). Generated per description and not committed (tests/test_controller_native_core.py
-writes it into a temporary folder; so will the exporter's native option).
+description's constants; a command transform the description does not give is NULL). Generated per description
+and not committed (tests/test_controller_native_core.py writes it into a temporary folder; so will the exporter's
+native option).
 """
 import argparse
 import math
@@ -89,7 +90,9 @@ def generate(description):
     sized = {f.name: len(getattr(record, f.name)) for f in fields(ControllerParameters)
              if isinstance(getattr(record, f.name), tuple)}
     exposed = {v.core[0] for v in table if v.core is not None}
-    missing = [f.name for f in fields(ControllerParameters) if f.name not in exposed and f.name not in FIXED_FIELDS]
+    # an empty tuple (a command transform not given) has no parameter: the core gets NULL for it
+    missing = [f.name for f in fields(ControllerParameters)
+               if f.name not in exposed and f.name not in FIXED_FIELDS and sized.get(f.name) != 0]
     if missing:
         raise AssertionError(f"ControllerParameters fields {missing} are neither FMU parameters nor fixed: "
                              f"map them in {__name__}")
