@@ -1,8 +1,9 @@
 """Reference commands with exact derivatives, for controllers that track y_d up to y_d^(r).
 
-Plain Python core (:mod:`fmu_reference.commands`, no FMI import) and, in
-:mod:`fmu_reference.reference_fmu`, the thin pythonfmu adapter that exports
-it as an FMI 2.0 co-simulation FMU.
+Plain Python cores (:mod:`fmu_reference.commands`, the winged cone's two commands, and
+:mod:`fmu_reference.signals`, the channels of a reference description; no FMI import) and, in
+:mod:`fmu_reference.adapter`, the thin pythonfmu adapter that exports them as FMI 2.0
+co-simulation FMUs.
 """
 from importlib.util import find_spec
 

@@ -8,14 +8,23 @@ Ecos sums its steps) the time after a step is t0 + (n + 1) h, the same number
 our master and the direct loop compute; otherwise it is
 currentCommunicationPoint + communicationStepSize.
 The FMU's pythonfmu script (written by the build step,
-:mod:`hypersonic_cosim.builder.package`) imports the class from here.
+:mod:`hypersonic_cosim.builder.package`) imports the class from here; an
+exported reference's script (:mod:`hypersonic_cosim.builder.reference_export`)
+makes its class with :func:`described_reference`.
 """
 from pythonfmu import DefaultExperiment
 
 from .commands import ReferenceParameters
 from .fmi.slave import TableSlave
-from .fmi.table import build_record, core_arguments
+from .fmi.table import Variable, build_record, core_arguments
+from .signals import Channel, FilteredInput, Sine
 from .variables import VARIABLES
+
+# An exported reference's script takes the names its embedded channels and table are written with from here: FMUs
+# of this package in one process share its modules (sys.modules), and an FMU whose package another FMU imported
+# first, from a folder removed since, can import nothing more of it; whatever loads the adapter loads these too.
+__all__ = ["ReferenceGenerator", "DescribedReference", "described_reference", "Channel", "FilteredInput", "Sine",
+           "Variable"]
 
 
 def _close(a, b, scale=None):
@@ -87,3 +96,23 @@ class ReferenceGenerator(TableSlave):
         self.start_time, self._time = state["start"], state["time"]
         self._grid = None if state["grid"] is None else tuple(state["grid"])
         self._refresh_outputs()
+
+
+class DescribedReference(ReferenceGenerator):
+    """A reference of a description (``hypersonic-cosim export-reference``): its channels (fmu_reference.signals)
+    instead of the two commands, every number fixed at export (no parameters); the generator's time keeping."""
+
+    CHANNELS = ()
+
+    def _build(self):
+        self._commands = self.CHANNELS
+
+    def _refresh_outputs(self):
+        self.outputs[:] = [value for channel in self._commands for value in channel.values(self._time)]
+
+
+def described_reference(model_name, description, table, channels):
+    """The pythonfmu class ``model_name`` of the reference whose outputs are ``table``'s rows, channel after channel
+    with its derivatives, and their values ``channels`` (fmu_reference.signals.Channel)."""
+    return type(model_name, (DescribedReference,), {"TABLE": table, "CHANNELS": channels,
+                                                    "description": description, "__module__": __name__})

@@ -8,6 +8,7 @@
     hypersonic-cosim convert results/results.arrows results/results.csv
     hypersonic-cosim export-controller fmu_controller/descriptions/coupled_masses.toml --out build/  # native (C)
     hypersonic-cosim export-controller fmu_controller/descriptions/coupled_masses.toml --pythonfmu --out build/
+    hypersonic-cosim export-reference fmu_reference/descriptions/winged_cone.toml --out build/  # its reference
     eval "$(hypersonic-cosim host-env)"   # before running the FMUs in a non-Python host (ecos, proxyfmu)
 
 ``run`` exits 2 on a malformed system or option (nothing ran), 1 on an FMU
@@ -171,24 +172,32 @@ def _parser():
     convert.add_argument("source", type=Path)
     convert.add_argument("target", type=Path)
     commands.add_parser("host-env", help="print the environment a non-Python FMI host needs for these FMUs")
-    export = commands.add_parser("export-controller", help="export a controller FMU from a controller "
-                                                           "description (TOML)")
-    export.add_argument("description", type=Path)
-    export.add_argument("--out", type=Path, default=Path("build"), help="destination folder (default: build/)")
-    export.add_argument("--pythonfmu", action="store_true", help="the pythonfmu FMU (the law in Python, editable; "
-                        "needs a host with CPython and numpy) instead of the native source FMU (C, any FMI host)")
+    for name, what, inside in (("export-controller", "a controller FMU from a controller description", "the law"),
+                               ("export-reference", "a reference FMU (signals with their exact derivatives) from a "
+                                                    "reference description", "the signals")):
+        export = commands.add_parser(name, help=f"export {what} (TOML)")
+        export.add_argument("description", type=Path)
+        export.add_argument("--out", type=Path, default=Path("build"), help="destination folder (default: build/)")
+        export.add_argument("--pythonfmu", action="store_true", help=f"the pythonfmu FMU ({inside} in Python, "
+                            "editable; needs a host with CPython and numpy) instead of the native source FMU (C, any "
+                            "FMI host)")
     add_commands(commands)  # the Monte Carlo: a campaign of runs of this master
     return parser
 
 
 def _export(args):
-    """Export the controller FMU; a description the method does not cover is refused, naming the key."""
-    from hypersonic_cosim.builder.export import export_controller
-    from hypersonic_cosim.fmu_controller.errors import ControllerError
+    """Export the controller or the reference FMU; a description the method does not cover or the FMU cannot give
+    is refused, naming the key."""
+    if args.command == "export-controller":
+        from hypersonic_cosim.builder.export import export_controller as export
+        from hypersonic_cosim.fmu_controller.errors import ControllerError as Refused
+    else:
+        from hypersonic_cosim.builder.reference_description import ReferenceDescriptionError as Refused
+        from hypersonic_cosim.builder.reference_export import export_reference as export
     _writable_folder(args.out)
     try:
-        path = export_controller(args.description, args.out, native=not args.pythonfmu)
-    except ControllerError as error:
+        path = export(args.description, args.out, native=not args.pythonfmu)
+    except Refused as error:
         raise SystemDescriptionError(str(error)) from None
     print(f"{path} (fmpy validate: no problems)")
     return 0
@@ -358,8 +367,8 @@ def main(argv=None, interrupted=False):
         interruption.restore()
         if interruption.requested:
             raise KeyboardInterrupt
-        return {"convert": _convert, "export-controller": _export, "host-env": _host_env, "info": _info,
-                "plot": _plot, "montecarlo": _montecarlo}[args.command](args)
+        return {"convert": _convert, "export-controller": _export, "export-reference": _export,
+                "host-env": _host_env, "info": _info, "plot": _plot, "montecarlo": _montecarlo}[args.command](args)
     except SystemDescriptionError as error:
         print(f"{PROGRAM}: refused: {one_line(error)}", file=sys.stderr)
         return EXIT_REFUSED

@@ -52,7 +52,7 @@ def _serialized(fmu, steps):
 
 def test_the_layer_is_registered_and_its_files_are_in_the_fmu(native_fmu):
     layer = {p.name for p in package("fmu_native").folder().glob("*.[ch]")}
-    assert layer == {"fmi2_functions.c", "fmi2_model.h", "model_repr.h"}
+    assert layer == {"fmi2_functions.c", "fmi2_model.h", "model_repr.h", "model_clock.h"}
     with zipfile.ZipFile(native_fmu) as archive:
         assert {f"sources/{name}" for name in layer} <= set(archive.namelist())
 

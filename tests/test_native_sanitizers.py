@@ -9,6 +9,7 @@ import os
 import shutil
 import subprocess
 import zipfile
+from pathlib import Path
 
 import pytest
 from fmpy import read_model_description
@@ -31,33 +32,42 @@ def _compile(command):
     assert done.returncode == 0, done.stderr[-3000:]
 
 
+def sanitized_library(fmu, folder):
+    """(the sanitized shared library, its GUID, {variable: value reference}) of the native source FMU ``fmu``: its
+    sources as its buildDescription.xml lists them, compiled with the sanitizers in ``folder``."""
+    model = Path(fmu).stem
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(folder / model)
+    (configuration,) = read_build_description(str(fmu))
+    sources = folder / model / "sources"
+    files = [str(sources / name) for s in configuration.sourceFileSets for name in s.sourceFiles]
+    options = [o for s in configuration.sourceFileSets for o in (s.compilerOptions or "").split()]
+    library = folder / f"{model}.so"
+    _compile(["gcc", "-shared", "-fPIC", *SANITIZE, *WARNINGS, *options, f"-I{sources}", *files, "-lm",
+              "-o", str(library)])
+    md = read_model_description(str(fmu))
+    return library, md.guid, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def sanitized_host(folder):
+    """The loop host compiled with the sanitizers in ``folder`` (gcc missing: the test is skipped)."""
+    if shutil.which("gcc") is None:
+        pytest.skip("gcc is not installed")
+    host = folder / "loop_host"
+    _compile(["gcc", *SANITIZE, *WARNINGS, "-D_POSIX_C_SOURCE=200809L", f"-I{FMI_HEADERS}", str(HOST), "-ldl",
+              "-o", str(host)])
+    return host
+
+
 @pytest.fixture(scope="module")
 def sanitized(built_fmus, tmp_path_factory):
     """{model name: (the sanitized shared library, its GUID, {variable: value reference})} of the native FMUs
     built, and the host."""
-    if shutil.which("gcc") is None:
-        pytest.skip("gcc is not installed")
     folder = tmp_path_factory.mktemp("sanitized")
-    libraries = {}
-    for model in NATIVES:
-        if f"{model}.fmu" not in built_fmus:  # the native controller, while it is not built
-            continue
-        fmu = built_fmus[f"{model}.fmu"]
-        unzipped = folder / model
-        with zipfile.ZipFile(fmu) as archive:
-            archive.extractall(unzipped)
-        (configuration,) = read_build_description(str(fmu))
-        sources = unzipped / "sources"
-        files = [str(sources / name) for s in configuration.sourceFileSets for name in s.sourceFiles]
-        options = [o for s in configuration.sourceFileSets for o in (s.compilerOptions or "").split()]
-        library = folder / f"{model}.so"
-        _compile(["gcc", "-shared", "-fPIC", *SANITIZE, *WARNINGS, *options, f"-I{sources}", *files, "-lm",
-                  "-o", str(library)])
-        md = read_model_description(str(fmu))
-        libraries[model] = (library, md.guid, {v.name: v.valueReference for v in md.modelVariables})
-    host = folder / "loop_host"
-    _compile(["gcc", *SANITIZE, *WARNINGS, "-D_POSIX_C_SOURCE=200809L", f"-I{FMI_HEADERS}", str(HOST), "-ldl",
-              "-o", str(host)])
+    host = sanitized_host(folder)
+    # the native controller is left out while it is not built
+    libraries = {model: sanitized_library(built_fmus[f"{model}.fmu"], folder) for model in NATIVES
+                 if f"{model}.fmu" in built_fmus}
     return libraries, host
 
 

@@ -1,15 +1,13 @@
 /* The native reference generator on the FMI 2.0 layer (fmu_native/fmi2_functions.c, interface fmi2_model.h).
  *
- * Here only what is the generator's: its instance data, the commands of the parameters (reference_core.c) and
- * the time keeping of the Python adapter (fmu_reference/adapter.py): while the master steps on a fixed grid the
- * time after a step is t0 + (n + 1) h, otherwise the step's communication point + its size. The outputs are the
+ * Here only what is the generator's: its instance data and the commands of the parameters (reference_core.c); the
+ * time keeping is the Python adapter's (fmu_reference/adapter.py), in the layer's model_clock.h. The outputs are the
  * commands and their derivatives at that time, computed when read. Co-Simulation only: no continuous state. */
-#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #define MODEL_TIMED
 #include "fmi2_model.h"
-#include "model_repr.h"
+#include "model_clock.h"
 #include "reference_core.h"
 #include "reference_interface_generated.h"
 
@@ -20,11 +18,7 @@ struct model_data {
     int built;                           /* the commands are those of the present parameters */
     reference_step velocity;
     reference_sinusoid altitude;
-    int initialized;                     /* model_set_time gives the start time before, a step's point after */
-    double start_time, time, point;      /* [s]; point: the communication point of the step to come */
-    int on_grid;                         /* the master keeps the fixed grid of step grid_step ... */
-    double grid_step;                    /* [s] */
-    double grid_steps;                   /* ... and has taken grid_steps steps of it (an integer, exact) */
+    model_clock clock;
 };
 
 /* no continuous states: the nominals are never read (a C array cannot be empty; the layer copies from it) */
@@ -44,13 +38,7 @@ void model_set_real(model_data *m, unsigned vr, double value) {
     m->values[vr] = value;
 }
 
-void model_set_time(model_data *m, double time) {
-    if (m->initialized) {
-        m->point = time;
-    } else {
-        m->start_time = time;
-    }
-}
+void model_set_time(model_data *m, double time) { clock_set_time(&m->clock, time); }
 
 /* ReferenceGenerator._build: the commands of the present parameters */
 static int build(model_data *m, char reason[MODEL_REASON]) {
@@ -69,8 +57,7 @@ static int build(model_data *m, char reason[MODEL_REASON]) {
 /* ReferenceGenerator.initialize: the commands, the time at the start, off any grid */
 static int initialize(model_data *m, char reason[MODEL_REASON]) {
     if (build(m, reason) != 0) return -1;
-    m->time = m->start_time;
-    m->on_grid = 0;
+    clock_start(&m->clock);
     return 0;
 }
 
@@ -78,7 +65,7 @@ int model_enter_initialization(model_data *m, char reason[MODEL_REASON]) { retur
 
 int model_exit_initialization(model_data *m, char reason[MODEL_REASON]) {
     if (initialize(m, reason) != 0) return -1;  /* parameters may have changed in initialization mode */
-    m->initialized = 1;
+    m->clock.initialized = 1;
     return 0;
 }
 
@@ -92,43 +79,17 @@ int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_
     if (build(m, reason) != 0) return -1;
     /* V_d ... V_d''', then h_d ... h_d'''' (the table's order) */
     if (k <= REFERENCE_VELOCITY_ORDER) {
-        reference_step_derivatives(&m->velocity, m->time, velocity);
+        reference_step_derivatives(&m->velocity, m->clock.time, velocity);
         *value = velocity[k];
     } else {
-        reference_sinusoid_derivatives(&m->altitude, m->time, altitude);
+        reference_sinusoid_derivatives(&m->altitude, m->clock.time, altitude);
         *value = altitude[k - REFERENCE_VELOCITY_ORDER - 1];
     }
     return 0;
 }
 
-/* adapter._close: equal but for how masters represent t0 + n h */
-static int close_to(double a, double b, double scale) { return fabs(a - b) <= 1e-6 * fabs(scale); }
-
 /* ReferenceGenerator.step, at the communication point model_set_time gave */
-int model_do_step(model_data *m, double dt, char reason[MODEL_REASON]) {
-    double h = m->on_grid ? m->grid_step : dt, steps = m->on_grid ? m->grid_steps : 0.0;
-    char text[32];
-    if (!(dt > 0.0 && dt < INFINITY)) {
-        model_repr(dt, text);
-        snprintf(reason, MODEL_REASON, "the communication step %s s must be finite and > 0", text);
-        return -1;
-    }
-    if (!isfinite(m->point)) {
-        model_repr(m->point, text);
-        snprintf(reason, MODEL_REASON, "the communication point %s s is not finite", text);
-        return -1;
-    }
-    if (close_to(dt, h, h) && close_to(m->point, m->start_time + steps * h, h) && (m->on_grid || steps == 0.0)) {
-        m->on_grid = 1;
-        m->grid_step = h;
-        m->grid_steps = steps + 1.0;
-        m->time = m->start_time + (steps + 1.0) * h;
-    } else {
-        m->on_grid = 0;  /* off the fixed grid: from now on the master's own times */
-        m->time = m->point + dt;
-    }
-    return 0;
-}
+int model_do_step(model_data *m, double dt, char reason[MODEL_REASON]) { return clock_step(&m->clock, dt, reason); }
 
 /* no continuous states (MODEL.continuous_states is 0: the layer refuses Model Exchange) */
 void model_get_states(const model_data *m, double x[]) { (void)m; (void)x; }
@@ -138,24 +99,16 @@ int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON]) {
     return 0;
 }
 
-/* A restored state must be one this generator could have reached: a known interface, finite times, a grid of a
- * step > 0 and a whole number of steps, and commands that are those of its parameters (bit for bit: the same
- * computation), as the Python adapter rebuilds them from the parameters when it restores a state. */
+/* A restored state must be one this generator could have reached: a known interface, a clock a run could reach,
+ * and commands that are those of its parameters (bit for bit: the same computation), as the Python adapter
+ * rebuilds them from the parameters when it restores a state. */
 int model_state_restore_check(const model_data *candidate, char reason[MODEL_REASON]) {
     model_data fresh;
     if (candidate->interface != MODEL_CO_SIMULATION) {
         snprintf(reason, MODEL_REASON, "interface %d is not Co-Simulation", (int)candidate->interface);
         return -1;
     }
-    if (!isfinite(candidate->start_time) || !isfinite(candidate->time)) {
-        snprintf(reason, MODEL_REASON, "its time is not finite");
-        return -1;
-    }
-    if (candidate->on_grid && !(candidate->grid_step > 0.0 && candidate->grid_step < INFINITY &&
-                                candidate->grid_steps >= 1.0 && candidate->grid_steps == floor(candidate->grid_steps))) {
-        snprintf(reason, MODEL_REASON, "its fixed grid is not a whole number of steps of a size > 0");
-        return -1;
-    }
+    if (clock_restore_check(&candidate->clock, reason) != 0) return -1;
     if (!candidate->built) return 0;  /* nothing computed yet: initialization checks the parameters */
     fresh = *candidate;
     fresh.built = 0;
