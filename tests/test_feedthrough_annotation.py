@@ -92,9 +92,11 @@ def test_an_annotation_the_fmu_contradicts_is_refused(system_folder):
 
 
 @pytest.mark.parametrize("content, reason", [
-    ('<hc:Dependencies outputsDependOnInputs="no"/>', r"hc:Dependencies takes one attribute, outputsDependOnInputs=\"true\" or \"false\" "
-                                                     r"\(found: outputsDependOnInputs='no'\)"),
-    ('<hc:Dependencies outputsDependOnInputs="false" scope="step"/>', r"hc:Dependencies takes one attribute.*scope='step'"),
+    ('<hc:Dependencies outputsDependOnInputs="no"/>',
+     r"hc:Dependencies takes one attribute, outputsDependOnInputs=\"true\" or \"false\" "
+     r"\(found: outputsDependOnInputs='no'\)"),
+    ('<hc:Dependencies outputsDependOnInputs="false" scope="step"/>',
+     r"hc:Dependencies takes one attribute.*scope='step'"),
     ("<hc:Feedthrough/>", r"element 'Feedthrough' .* is not one of this master's"),
 ])
 def test_a_malformed_annotation_is_refused_naming_its_line(system_folder, content, reason):
@@ -113,3 +115,27 @@ def test_another_tools_annotation_is_skipped(undeclared):
     edit_ssd(undeclared, change)
     with pytest.raises(SystemDescriptionError, match="algebraic loop"):  # it changes nothing for this master
         _run(undeclared)
+
+
+def _without_the_unit_of_h_measured(entries):
+    """The plant's h_measured as a pythonfmu FMU declares it: no unit."""
+    root = etree.fromstring(entries["modelDescription.xml"])
+    root.find("ModelVariables/ScalarVariable[@name='h_measured']/Real").attrib.pop("unit")
+    entries["modelDescription.xml"] = etree.tostring(root, xml_declaration=True, encoding="UTF-8")
+    return entries
+
+
+def test_a_unit_less_output_connected_to_a_unit_is_refused_saying_how_to_declare_it(system_folder):
+    plant = system_folder / PLANT_FMU
+    plant.write_bytes(rebuilt_fmu(plant, _without_the_unit_of_h_measured))
+
+    def no_connector_unit(root):
+        connector = root.find(".//ssd:Component[@name='plant']/ssd:Connectors/ssd:Connector[@name='h_measured']",
+                              NS)
+        connector[0].attrib.pop("unit")
+    edit_ssd(system_folder, no_connector_unit)
+    with pytest.raises(SystemDescriptionError, match=r"Connection plant\.h_measured -> controller\.h: unit mismatch: "
+                                                     r"no unit to ft, .*: plant\.h_measured has no unit \(neither its "
+                                                     r"connector nor its FMU's variable declares one; pythonfmu FMUs "
+                                                     r"declare none\): declare it on the connector"):
+        _run(system_folder)

@@ -320,8 +320,14 @@ def with_units(connection, start, end):
     if start.name != end.name:
         convert = None if connection.suppressed else conversion(start, end)
         if convert is None and connection.transformation is None:
-            raise SystemDescriptionError(f"{connection.where}: unit mismatch: {start.name} to {end.name}, and no "
-                                         f"LinearTransformation or unit conversion covers it")
+            ends = connection.where.rpartition("Connection ")[2].split(" -> ")
+            unitless = [name for name, unit in zip(ends, (start, end)) if not unit.name]
+            hint = (f": {unitless[0]} has no unit (neither its connector nor its FMU's variable declares one; "
+                    f"pythonfmu FMUs declare none): declare it on the connector, <ssc:Real unit=\"...\"/> with the "
+                    f"unit in ssd:Units" if len(unitless) == 1 else "")
+            raise SystemDescriptionError(f"{connection.where}: unit mismatch: {start.name or 'no unit'} to "
+                                         f"{end.name or 'no unit'}, and no LinearTransformation or unit conversion "
+                                         f"covers it{hint}")
         if convert is not None:
             factor, offset = convert
     if connection.transformation is not None:
