@@ -102,3 +102,9 @@ class MassesSimulation:
         if not all(math.isfinite(v) for v in x):
             raise StepRefused(f"the state became non-finite: {x!r}")
         self.state = x
+
+
+def nominal_form(x):
+    """(f, B) at x with the default parameters: what ``hypersonic-cosim design`` samples for the masses'
+    controller (fmu_controller/descriptions/coupled_masses.toml, its [plant] table)."""
+    return input_output_form(x, MassesParameters())

@@ -136,7 +136,7 @@ def _results_file(folder, format):
 
 
 def _parser():
-    from hypersonic_cosim.campaign.cli import MAX_RUNS, add_commands, integer_in  # the standard library's only
+    from hypersonic_cosim.campaign.cli import MAX_RUNS, add_commands, integer_in, seconds  # the standard library's only
     parser = _Parser(prog=PROGRAM, description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"{PROGRAM} {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -181,6 +181,12 @@ def _parser():
         export.add_argument("--pythonfmu", action="store_true", help=f"the pythonfmu FMU ({inside} in Python, "
                             "editable; needs a host with CPython and numpy) instead of the native source FMU (C, any "
                             "FMI host)")
+    design = commands.add_parser("design", help="propose and check a controller description's constants for a "
+                                                 "host step (the theorem's conditions, the sampled-loop rule)")
+    design.add_argument("description", type=Path, help="the controller description (TOML) with its [plant] table")
+    design.add_argument("--step", type=seconds, required=True, help="the host's communication step [s]")
+    design.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel",
+                        help="the host's order: jacobi delays every input by a step (default: gauss-seidel)")
     add_commands(commands)  # the Monte Carlo: a campaign of runs of this master
     return parser
 
@@ -201,6 +207,20 @@ def _export(args):
         raise SystemDescriptionError(str(error)) from None
     print(f"{path} (fmpy validate: no problems)")
     return 0
+
+
+def _design(args):
+    """The design procedure's report; exit 0 when the description meets the theorem's conditions (the step rule,
+    sufficient only, warns), 1 when one breaks."""
+    from hypersonic_cosim.design.knowledge import KnowledgeError
+    from hypersonic_cosim.design.report import design_report
+    from hypersonic_cosim.fmu_controller.errors import ControllerError
+    try:
+        text, code = design_report(args.description, args.step, args.algorithm)
+    except (ControllerError, KnowledgeError, OSError) as error:
+        raise SystemDescriptionError(str(error)) from None
+    print(text, end="")
+    return code
 
 
 def _campaign_options(args):
@@ -368,7 +388,8 @@ def main(argv=None, interrupted=False):
         if interruption.requested:
             raise KeyboardInterrupt
         return {"convert": _convert, "export-controller": _export, "export-reference": _export,
-                "host-env": _host_env, "info": _info, "plot": _plot, "montecarlo": _montecarlo}[args.command](args)
+                "host-env": _host_env, "info": _info, "plot": _plot, "montecarlo": _montecarlo,
+                "design": _design}[args.command](args)
     except SystemDescriptionError as error:
         print(f"{PROGRAM}: refused: {one_line(error)}", file=sys.stderr)
         return EXIT_REFUSED

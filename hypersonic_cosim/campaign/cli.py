@@ -45,7 +45,7 @@ def integer_in(low, high, what):
     return parse
 
 
-def _seconds(text):
+def seconds(text):
     """argparse type: a finite time > 0 [s]."""
     try:
         value = float(text)
@@ -80,10 +80,10 @@ def add_commands(commands):
                     help="local worker processes (default: one per core)")
     mc.add_argument("--scheduler", type=_address, help="address of an existing Dask scheduler, tcp://HOST:PORT "
                                                        "(default: an embedded cluster)")
-    mc.add_argument("--stop-time", type=_seconds, help="[s] (default: the SSD's)")
-    mc.add_argument("--step", type=_seconds, help="communication step [s] (default: the SSD's)")
+    mc.add_argument("--stop-time", type=seconds, help="[s] (default: the SSD's)")
+    mc.add_argument("--step", type=seconds, help="communication step [s] (default: the SSD's)")
     mc.add_argument("--algorithm", choices=ALGORITHMS, default="gauss-seidel")
-    mc.add_argument("--trace-interval", type=_seconds, default=0.02, help="[s] between trace samples (default 0.02)")
+    mc.add_argument("--trace-interval", type=seconds, default=0.02, help="[s] between trace samples (default 0.02)")
     mc.add_argument("--batch", type=integer_in(1, MAX_BATCH, "runs held in memory before a part is written"),
                     default=20, help="runs stored per part (default 20): what an interruption can lose, to be run "
                                      "again on resume")
