@@ -1,0 +1,140 @@
+"""A plant nobody here had seen, the path a user takes: a two-link arm with torque units and B's condition number
+75 to 91 (tests/user_plants/two_link_arm.py), its pythonfmu FMU as pythonfmu builds it (no units, no
+dependencies), the design command's proposal, the exported controller and reference, and the SSP system (the
+annotation pythonfmu's missing dependencies call for, the units its FMU lacks declared on the connectors) run
+through the master at 1 ms in both orders and at the largest step the design allows; without the adaptation
+for comparison."""
+import shutil
+import subprocess
+import tomllib
+
+import numpy as np
+import pytest
+
+from user_plants import loop
+from user_plants.two_link_arm import PAYLOAD, model, nominal
+
+OUTPUTS, COMMANDS = ("q1", "q2"), ("tau1", "tau2")
+STOP, JUDGED_AFTER = 20.0, 10.0  # s
+#: what the SSD declares for the unit-less pythonfmu plant's connectors
+PLANT_UNITS = {"plant": {"q1": "rad", "q1_dot": "rad/s", "q2": "rad", "q2_dot": "rad/s", "tau1": "N.m", "tau2": "N.m"}}
+
+
+def _description():
+    return tomllib.loads((loop.HERE / "two_link_arm.toml").read_text())
+
+
+def test_the_arm_is_ill_conditioned_and_its_payload_unmodelled():
+    conditions = [np.linalg.cond(model((0.0, 0.0, q2, 0.0))[1]) for q2 in np.linspace(0.3, 1.3, 41)]
+    assert min(conditions) == pytest.approx(75.0, abs=0.5) and max(conditions) == pytest.approx(90.7, abs=0.5)
+    assert PAYLOAD == 0.2 and not np.allclose(nominal((0, 0, 0.8, 0))[1], model((0, 0, 0.8, 0))[1])
+
+
+def _design(*options):
+    done = subprocess.run([str(loop.BIN / "hypersonic-cosim"), "design", str(loop.HERE / "two_link_arm.toml"),
+                           *options], capture_output=True, text=True, timeout=120)
+    return done.returncode, done.stdout + done.stderr
+
+
+def test_the_design_command_proposes_the_description_s_constants():
+    """The description holds what `design --step 0.001 --algorithm jacobi` proposes: its report has every
+    constant ok and no proposal differing from it, and says the description allows 2.05 ms Gauss-Seidel."""
+    code, report = _design("--step", "0.001", "--algorithm", "jacobi")
+    assert code == 0, report
+    assert "breaks" not in report and "warning" not in report
+    design = _description()["design"]
+    proposed = dict(line.split(" = ") for line in report.split("[design] proposed")[1].splitlines()[1:] if line)
+    for key in ("b", "eps_mu", "delta_mu", "Delta", "mu_initial", "Phi"):
+        assert float(proposed[key]) == design[key], key
+    assert proposed["lambda"] == "[8.4, 8.4]" and design["lambda"] == [8.4, 8.4]
+    assert "allow steps up to 2.05 ms gauss-seidel, 1.03 ms jacobi" in report
+
+
+def test_from_the_nominal_model_the_design_gives_the_transform(tmp_path):
+    """Without a transform no constant meets the theorem's conditions for the arm: the report says which and
+    proposes B0s^(-1/2), the description's command_transform."""
+    text = (loop.HERE / "two_link_arm.toml").read_text()
+    start = text.index("command_transform")
+    plain = text[:start] + text[text.index("\n", start) + 1:]
+    (tmp_path / "arm.toml").write_text(plain.replace('"two_link_arm:model"', '"two_link_arm:nominal"'))
+    (tmp_path / "two_link_arm.py").write_text((loop.HERE / "two_link_arm.py").read_text())
+    done = subprocess.run([str(loop.BIN / "hypersonic-cosim"), "design", str(tmp_path / "arm.toml"), "--step",
+                           "0.001", "--algorithm", "jacobi"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1
+    assert "condition number 134" in done.stdout and "b > 2 (delta_mu + eps_mu) + Delta cannot hold" in done.stdout
+    transform = _description()["design"]["command_transform"]
+    assert f"with command_transform = {transform}" in done.stdout
+
+
+@pytest.fixture(scope="module")
+def arm_system(tmp_path_factory):
+    work = tmp_path_factory.mktemp("arm")
+    plant = loop.pythonfmu_build("two_link_arm_fmu.py", ["two_link_arm.py"], work / "plant")
+    controller = loop.export("export-controller", "two_link_arm.toml", work / "controller")
+    reference = loop.export("export-reference", "two_link_arm_reference.toml", work / "reference")
+    connections = [("reference", n, "controller", n) for q in OUTPUTS for n in (f"{q}_d", f"{q}_d_dot", f"{q}_d_ddot")]
+    connections += [("plant", n, "controller", n) for n in ("q1", "q1_dot", "q2", "q2_dot")]
+    connections += [("controller", n, "plant", n) for n in COMMANDS]
+    return loop.write_system(work / "Arm", "Arm", {"reference": reference, "controller": controller, "plant": plant},
+                             connections, 0.001, STOP, PLANT_UNITS)
+
+
+#: (step [s], order, adaptation): measured errors |e_q1|, |e_q2| [rad] and step-to-step changes of tau1, tau2
+#: [N.m] after 10 s of 20
+RUNS = {
+    "1 ms Gauss-Seidel": (0.001, "gauss-seidel", True, (0.00033, 0.0045), (0.045, 0.0051)),
+    "1 ms Jacobi": (0.001, "jacobi", True, (0.00034, 0.0046), (0.048, 0.0054)),
+    "2 ms Gauss-Seidel (the largest the design allows)": (0.002, "gauss-seidel", True, (0.00032, 0.0044),
+                                                           (0.090, 0.0103)),
+    "1 ms Gauss-Seidel, no adaptation": (0.001, "gauss-seidel", False, (0.0008, 0.0109), (0.036, 0.0030)),
+}
+FROZEN = {"controller.k_f_q1": 1e-12, "controller.k_f_q2": 1e-12, "controller.k_mu": 1e-12}
+
+
+@pytest.mark.parametrize("case", RUNS)
+def test_the_arm_flies_through_the_master(arm_system, case):
+    """Inside the residual set ||T^-1|| Phi / lambda = 0.0099 rad with the adaptation, in both orders and at the
+    largest step; without it e_q2 leaves it; never on a torque limit. Pinned to 10 %."""
+    step, order, adapt, errors, changes = RUNS[case]
+    results = loop.run(arm_system, step, order, None if adapt else FROZEN)
+    measured_errors, measured_changes, limited = loop.judged(results, OUTPUTS, COMMANDS, JUDGED_AFTER)
+    print(f"{case}: |e| {measured_errors}, |du| per step {measured_changes} N.m, on a limit {limited:.1%}")
+    np.testing.assert_allclose(measured_errors, errors, rtol=0.1)
+    np.testing.assert_allclose(measured_changes, changes, rtol=0.1)
+    assert limited == 0.0
+    residual_set = 0.0099
+    assert (measured_errors < residual_set).all() == adapt
+
+
+def _paper_design(text):
+    """The arm's description without the transform and with the constants the theorem seems to ask: b at
+    B's true lambda_min (0.09 rad/s2.N.m), delta_mu = Delta = eps_mu = 0.015, Phi = 0.05, lambda = 5."""
+    start = text.index("command_transform")
+    text = text[:start] + text[text.index("\n", start) + 1:]
+    for key, value in (("lambda", "[5.0, 5.0]"), ("delta_mu", "0.015"), ("Delta", "0.015"), ("b", "0.09"),
+                       ("eps_mu", "0.015"), ("Phi", "0.05"), ("mu_initial", "1.0"), ("sigma_v", "0.2"),
+                       ("sigma_f", "0.2")):
+        start = text.index(f"\n{key} = ") + 1
+        text = text[:start] + f"{key} = {value}" + text[text.index("\n", start):]
+    return text
+
+
+def test_b_at_the_true_bound_without_the_transform_fails(arm_system, tmp_path):
+    """Item 6 of the user's report: with b set to B's true bound, as the theorem asks, and no transform, mu^a
+    is driven below zero, the hysteresis sign flips and the torques ride their limits: the plant breaks the
+    theorem's b > 2 (delta_mu + eps_mu) + Delta, since eps_mu cannot be below the gain's spread over the
+    directions of S (6.9 against b = 0.09; docs/derivation.md, section 14)."""
+    (tmp_path / "arm.toml").write_text(_paper_design((loop.HERE / "two_link_arm.toml").read_text()))
+    done = subprocess.run([str(loop.BIN / "hypersonic-cosim"), "export-controller", str(tmp_path / "arm.toml"),
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    system = shutil.copytree(arm_system, tmp_path / "Arm")
+    (system / "resources" / "ArmController.fmu").write_bytes((tmp_path / "ArmController.fmu").read_bytes())
+    results = loop.run(system, 0.001, "gauss-seidel")
+    errors, changes, limited = loop.judged(results, OUTPUTS, COMMANDS, JUDGED_AFTER)
+    mu = results["controller.mu_a"]
+    print(f"paper design: |e| {errors}, |du| {changes}, on a limit {limited:.1%}, mu^a in [{mu.min()}, {mu.max()}]")
+    assert mu.min() == pytest.approx(-0.138, rel=0.1) and (results["controller.sgn_h"] < 0).any()
+    np.testing.assert_allclose(errors, (0.0140, 0.0115), rtol=0.1)  # outside Phi / lambda = 0.01 rad
+    np.testing.assert_allclose(changes, (55.0, 96.6), rtol=0.1)    # N.m a step: chatter
+    assert limited == pytest.approx(0.013, abs=0.005)
