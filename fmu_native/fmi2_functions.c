@@ -670,9 +670,22 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
     return no_status(c, "fmi2GetStatus");
 }
 
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    (void)s; (void)value;
-    return no_status(c, "fmi2GetRealStatus");
+/* The two statuses FMI 2.0 defines for a synchronous slave (section 4.2.3), answered once the instance has
+ * stepped or refused a step: whether it wants the simulation to end, and where its last good step ended. */
+static int status_refused(instance *c, const char *function, const void *value) {
+    if (wrong_interface(c, function, fmi2CoSimulation) || out_of_sequence(c, function, STEP_COMPLETE | STEP_FAILED))
+        return 1;
+    if (value) return 0;
+    refuse(c, function, "the value's pointer is NULL");
+    return 1;
+}
+
+fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real *value) {
+    instance *c = component;
+    if (s != fmi2LastSuccessfulTime) return no_status(c, "fmi2GetRealStatus");
+    if (status_refused(c, "fmi2GetRealStatus", value)) return fmi2Error;
+    *value = c->time;  /* the end of the last step that succeeded (doStep moves it only on success) */
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
@@ -680,9 +693,12 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
     return no_status(c, "fmi2GetIntegerStatus");
 }
 
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    (void)s; (void)value;
-    return no_status(c, "fmi2GetBooleanStatus");
+fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s, fmi2Boolean *value) {
+    instance *c = component;
+    if (s != fmi2Terminated) return no_status(c, "fmi2GetBooleanStatus");
+    if (status_refused(c, "fmi2GetBooleanStatus", value)) return fmi2Error;
+    *value = c->state == STEP_FAILED;  /* a refused step cannot be retried from here: terminate */
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {

@@ -1,12 +1,14 @@
 """The native plant FMU: generated C current, model description, agreement with the pythonfmu plant and with
 DOP853 of the Python core (Model Exchange: CVode and explicit Euler), FMU state, refusals, the closed loop."""
 import math
-from ctypes import c_double, c_size_t, c_void_p
+from ctypes import byref, c_double, c_size_t, c_void_p
 
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (fmi2Boolean, fmi2Discard, fmi2DoStepStatus, fmi2False, fmi2LastSuccessfulTime, fmi2OK, fmi2Real,
+                        fmi2Status, fmi2Terminated, fmi2True)
 from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
@@ -164,6 +166,28 @@ def test_alpha_beyond_the_limit_is_discarded_with_the_python_plants_reason(nativ
         assert (f"step at t = {k * 1e-3!r} s refused: alpha = " in fmu.log_text()
                 and f"rad is beyond the limit |alpha| <= {math.radians(3.0)!r} rad" in fmu.log_text())
         _refused(lambda: fmu.fmu.doStep(k * 1e-3, 1e-3), 3)  # after a discard: step failed
+        # what FMI 2.0 lets the host ask after a discard: the slave wants to end, its last good step ended at t_k
+        assert _status(fmu, "fmi2GetBooleanStatus", fmi2Terminated, fmi2Boolean) == fmi2True
+        last_good_end = (k - 1) * 1e-3 + 1e-3  # the end of the last step that succeeded, as doStep reckons it
+        assert _status(fmu, "fmi2GetRealStatus", fmi2LastSuccessfulTime, fmi2Real) == last_good_end
+
+
+def _status(fmu, function, kind, type_):
+    """The value of an fmi2Get*Status call, which must return fmi2OK."""
+    value = type_()
+    assert getattr(fmu.fmu, function)(fmu.fmu.component, kind, byref(value)) == fmi2OK
+    return value.value
+
+
+def test_the_statuses_before_a_discard_and_those_a_synchronous_slave_has_not(native_fmu):
+    with Slave(native_fmu) as fmu:
+        fmu.initialize()
+        fmu.fmu.doStep(0.0, 1e-3)
+        assert _status(fmu, "fmi2GetBooleanStatus", fmi2Terminated, fmi2Boolean) == fmi2False
+        assert _status(fmu, "fmi2GetRealStatus", fmi2LastSuccessfulTime, fmi2Real) == 1e-3
+        _refused(lambda: fmu.fmu.fmi2GetStatus(fmu.fmu.component, fmi2DoStepStatus, byref(fmi2Status())),
+                 fmi2Discard)
+        assert "fmi2GetStatus: the FMU steps synchronously: no asynchronous status" in fmu.log_text()
 
 
 @pytest.mark.parametrize("name, value, reason", [
