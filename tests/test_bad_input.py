@@ -17,8 +17,8 @@ import fmpy.fmi2
 import pytest
 from lxml import etree
 
-from hypersonic_cosim.master.ssd import NS
 from cli_support import refused
+from hypersonic_cosim.master.ssd import NS
 from ssp_support import connection_to, edit_ssd, rebuilt_fmu
 
 PLANT_FMU = "resources/HypersonicPlant.fmu"

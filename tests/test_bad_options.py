@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from hypersonic_cosim.cli import main
 from cli_support import refused
+from hypersonic_cosim.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 SYSTEM = ROOT / "build" / "HypersonicLoop.ssp"

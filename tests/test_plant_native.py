@@ -7,8 +7,18 @@ import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (fmi2Boolean, fmi2Discard, fmi2DoStepStatus, fmi2False, fmi2LastSuccessfulTime, fmi2OK, fmi2Real,
-                        fmi2Status, fmi2Terminated, fmi2True)
+from fmpy.fmi2 import (
+    fmi2Boolean,
+    fmi2Discard,
+    fmi2DoStepStatus,
+    fmi2False,
+    fmi2LastSuccessfulTime,
+    fmi2OK,
+    fmi2Real,
+    fmi2Status,
+    fmi2Terminated,
+    fmi2True,
+)
 from fmpy.model_description import read_build_description
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp

@@ -10,10 +10,6 @@ from hypersonic_cosim.master.ssd import NS, read_system
 from ssp_support import connection_to, connector, edit_ssd
 
 
-
-
-
-
 def _refused(system_folder, pattern, stop_time=0.01):
     with pytest.raises(SystemDescriptionError, match=pattern) as error:
         simulate_ssp(system_folder, stop_time=stop_time, output_file=system_folder.parent / "results.csv")
