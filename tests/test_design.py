@@ -2,7 +2,6 @@
 conditions on an ill-conditioned plant, the proposal of a command transform, and the command's report."""
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +10,7 @@ import pytest
 from hypersonic_cosim.design.knowledge import KnowledgeError, plant_knowledge, stated
 from hypersonic_cosim.design.procedure import design, largest_stable_gain, propose_transform, step_gain
 from hypersonic_cosim.fmu_controller.description import parse_description
+from user_plants.arm_designs import paper_design, set_keys
 
 COMMAND = str(Path(sys.executable).with_name("hypersonic-cosim"))
 PLANTS = Path(__file__).resolve().parent / "user_plants"
@@ -40,68 +40,8 @@ def test_the_step_rule_matches_the_closed_forms():
     assert largest_stable_gain([2.0 + 0j], 1)[0] == pytest.approx(0.5, rel=1e-12)  # z^2 - z + c: c < 1
 
 
-DESCRIPTION = textwrap.dedent("""
-    model_name = "ArmController"
-    [[outputs]]
-    name = "q1"
-    unit = "rad"
-    relative_degree = 2
-    [[outputs]]
-    name = "q2"
-    unit = "rad"
-    relative_degree = 2
-    [[commands]]
-    name = "tau1"
-    unit = "N.m"
-    min = -200.0
-    max = 200.0
-    [[commands]]
-    name = "tau2"
-    unit = "N.m"
-    min = -50.0
-    max = 50.0
-    [[network_inputs]]
-    name = "q1"
-    unit = "rad"
-    centre = 0.6
-    half_width = 0.6
-    [[network_inputs]]
-    name = "q1_dot"
-    unit = "rad/s"
-    centre = 0.0
-    half_width = 1.0
-    [[network_inputs]]
-    name = "q2"
-    unit = "rad"
-    centre = 0.8
-    half_width = 0.5
-    [[network_inputs]]
-    name = "q2_dot"
-    unit = "rad/s"
-    centre = 0.0
-    half_width = 1.0
-    [design]
-    lambda = [5.0, 5.0]
-    k_f = [20.0, 20.0]
-    k_pd = 2.0
-    sigma_v = 0.2
-    sigma_f = 0.2
-    sigma_mu = 2.0
-    delta_mu = 0.015
-    Delta = 0.015
-    b = 0.09
-    eps_mu = 0.015
-    Phi = 0.05
-    k_mu = 0.5
-    mu_initial = 1.0
-    f_width = 0.5
-    mu_width = 0.5
-    hysteresis_initial = 1
-    [plant]
-    function = "two_link_arm:nominal"
-    reference_bound = [0.7, 0.2]
-    tolerance = [0.01, 0.01]
-    """)
+#: the arm's description with the constants of a first reading of the theorem and its nominal model
+DESCRIPTION = paper_design()
 
 
 def _description(text=DESCRIPTION):
@@ -185,10 +125,8 @@ def test_the_command_reports_the_violated_condition_and_proposes(tmp_path):
 
 
 def test_the_command_passes_a_description_that_meets_every_condition(tmp_path):
-    text = (DESCRIPTION.replace("[plant]", "command_transform = [[3.07, 0.07669], [0.07669, 0.2768]]\n[plant]")
-            .replace("b = 0.09", "b = 0.77").replace("eps_mu = 0.015", "eps_mu = 0.14")
-            .replace("delta_mu = 0.015", "delta_mu = 0.12").replace("Delta = 0.015", "Delta = 0.12")
-            .replace("Phi = 0.05", "Phi = 0.02").replace("lambda = [5.0, 5.0]", "lambda = [6.0, 6.0]"))
+    text = set_keys(DESCRIPTION.replace("[plant]", "command_transform = [[3.07, 0.07669], [0.07669, 0.2768]]\n[plant]"),
+                    b="0.77", eps_mu="0.14", delta_mu="0.12", Delta="0.12", Phi="0.02", **{"lambda": "[6.0, 6.0]"})
     done = subprocess.run([COMMAND, "design", str(_write(tmp_path, text)), "--step", "0.001"], capture_output=True,
                           text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from user_plants import loop
+from user_plants.arm_designs import DESCRIPTION, paper_design, without_transform
 from user_plants.two_link_arm import PAYLOAD, model, nominal
 
 OUTPUTS, COMMANDS = ("q1", "q2"), ("tau1", "tau2")
@@ -53,10 +54,8 @@ def test_the_design_command_proposes_the_description_s_constants():
 def test_from_the_nominal_model_the_design_gives_the_transform(tmp_path):
     """Without a transform no constant meets the theorem's conditions for the arm: the report says which and
     proposes B0s^(-1/2), the description's command_transform."""
-    text = (loop.HERE / "two_link_arm.toml").read_text()
-    start = text.index("command_transform")
-    plain = text[:start] + text[text.index("\n", start) + 1:]
-    (tmp_path / "arm.toml").write_text(plain.replace('"two_link_arm:model"', '"two_link_arm:nominal"'))
+    text = without_transform(DESCRIPTION.read_text()).replace('"two_link_arm:model"', '"two_link_arm:nominal"')
+    (tmp_path / "arm.toml").write_text(text)
     (tmp_path / "two_link_arm.py").write_text((loop.HERE / "two_link_arm.py").read_text())
     done = subprocess.run([str(loop.BIN / "hypersonic-cosim"), "design", str(tmp_path / "arm.toml"), "--step",
                            "0.001", "--algorithm", "jacobi"], capture_output=True, text=True, timeout=120)
@@ -106,25 +105,12 @@ def test_the_arm_flies_through_the_master(arm_system, case):
     assert (measured_errors < residual_set).all() == adapt
 
 
-def _paper_design(text):
-    """The arm's description without the transform and with the constants the theorem seems to ask: b at
-    B's true lambda_min (0.09 rad/s2.N.m), delta_mu = Delta = eps_mu = 0.015, Phi = 0.05, lambda = 5."""
-    start = text.index("command_transform")
-    text = text[:start] + text[text.index("\n", start) + 1:]
-    for key, value in (("lambda", "[5.0, 5.0]"), ("delta_mu", "0.015"), ("Delta", "0.015"), ("b", "0.09"),
-                       ("eps_mu", "0.015"), ("Phi", "0.05"), ("mu_initial", "1.0"), ("sigma_v", "0.2"),
-                       ("sigma_f", "0.2")):
-        start = text.index(f"\n{key} = ") + 1
-        text = text[:start] + f"{key} = {value}" + text[text.index("\n", start):]
-    return text
-
-
 def test_b_at_the_true_bound_without_the_transform_fails(arm_system, tmp_path):
     """Item 6 of the user's report: with b set to B's true bound, as the theorem asks, and no transform, mu^a
     is driven below zero, the hysteresis sign flips and the torques ride their limits: the plant breaks the
     theorem's b > 2 (delta_mu + eps_mu) + Delta, since eps_mu cannot be below the gain's spread over the
     directions of S (6.9 against b = 0.09; docs/derivation.md, section 14)."""
-    (tmp_path / "arm.toml").write_text(_paper_design((loop.HERE / "two_link_arm.toml").read_text()))
+    (tmp_path / "arm.toml").write_text(paper_design())
     done = subprocess.run([str(loop.BIN / "hypersonic-cosim"), "export-controller", str(tmp_path / "arm.toml"),
                            "--out", str(tmp_path)], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
