@@ -159,7 +159,8 @@ def design(description, knowledge, step, order, reference_bound, tolerance=None)
     transform = current.get("command_transform")
     # the layer bounds the law's surfaces T^T S: the plant's S_i by ||T^-1|| Phi
     reach = 1.0 if transform is None else float(np.linalg.norm(np.linalg.inv(np.asarray(transform, float)), 2))
-    lambdas = _bandwidths(description, reach * Phi, step, tolerance, findings, current)
+    lambdas = _bandwidths(description, reach * Phi, "Phi" if transform is None else "||T^-1|| Phi", step, tolerance,
+                          findings, current)
     proposal["lambda"] = lambdas
     proposal.update(_grid(description, k, eps_mu))
     steps = {}
@@ -196,7 +197,7 @@ def _check_current(current, k, findings):
                                 f"it can take"))
 
 
-def _bandwidths(description, Phi, step, tolerance, findings, current):
+def _bandwidths(description, Phi, layer, step, tolerance, findings, current):
     """lambda_i: from the wanted |e_i| bound (residual set Phi / lambda_i^(r_i - 1), Phi the bound of every
     |S_i| in the layer), else the description's; each checked against the step (lambda_i h <= BANDWIDTH_PER_STEP)."""
     lambdas = []
@@ -218,7 +219,7 @@ def _bandwidths(description, Phi, step, tolerance, findings, current):
         residual = Phi / value ** (r - 1)
         verdict = "ok" if value * step <= BANDWIDTH_PER_STEP else "warning"
         findings.append(Finding(f"lambda[{i}]", value, own, verdict,
-                                f"residual set |e_{output.name}| <= Phi / lambda^{r - 1} = {residual:.4g} "
+                                f"residual set |e_{output.name}| <= {layer} / lambda^{r - 1} = {residual:.4g} "
                                 f"[{output.unit}]; lambda h = {value * step:.3g}"
                                 + ("" if verdict == "ok" else f" > {BANDWIDTH_PER_STEP}: the surface is no longer "
                                                               f"a sampled continuous-time design (a smaller step, "
