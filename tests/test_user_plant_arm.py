@@ -39,7 +39,7 @@ def _design(*options):
 
 def test_the_design_command_proposes_the_description_s_constants():
     """The description holds what `design --step 0.001 --algorithm jacobi` proposes: its report has every
-    constant ok and no proposal differing from it, and says the description allows 2.05 ms Gauss-Seidel."""
+    constant ok and no proposal differing from it, and says the description allows 2.01 ms Gauss-Seidel."""
     code, report = _design("--step", "0.001", "--algorithm", "jacobi")
     assert code == 0, report
     assert "breaks" not in report and "warning" not in report
@@ -48,14 +48,13 @@ def test_the_design_command_proposes_the_description_s_constants():
     for key in ("b", "eps_mu", "delta_mu", "Delta", "mu_initial", "Phi"):
         assert float(proposed[key]) == design[key], key
     assert proposed["lambda"] == "[8.4, 8.4]" and design["lambda"] == [8.4, 8.4]
-    assert "allow steps up to 2.05 ms gauss-seidel, 1.03 ms jacobi" in report
+    assert "allow steps up to 2.01 ms gauss-seidel, 1.01 ms jacobi" in report
 
 
 def test_from_the_nominal_model_the_design_gives_the_transform(tmp_path):
     """Without a transform no constant meets the theorem's conditions for the arm: the report says which and
     proposes B0s^(-1/2), the description's command_transform."""
-    text = without_transform(DESCRIPTION.read_text()).replace('"two_link_arm:model"', '"two_link_arm:nominal"')
-    (tmp_path / "arm.toml").write_text(text)
+    (tmp_path / "arm.toml").write_text(without_transform(DESCRIPTION.read_text()))
     (tmp_path / "two_link_arm.py").write_text((loop.HERE / "two_link_arm.py").read_text())
     done = subprocess.run([str(loop.BIN / "hypersonic-cosim"), "design", str(tmp_path / "arm.toml"), "--step",
                            "0.001", "--algorithm", "jacobi"], capture_output=True, text=True, timeout=120)
@@ -81,19 +80,20 @@ def arm_system(tmp_path_factory):
 #: (step [s], order, adaptation): measured errors |e_q1|, |e_q2| [rad] and step-to-step changes of tau1, tau2
 #: [N.m] after 10 s of 20
 RUNS = {
-    "1 ms Gauss-Seidel": (0.001, "gauss-seidel", True, (0.00033, 0.0045), (0.045, 0.0051)),
-    "1 ms Jacobi": (0.001, "jacobi", True, (0.00034, 0.0046), (0.048, 0.0054)),
-    "2 ms Gauss-Seidel (the largest the design allows)": (0.002, "gauss-seidel", True, (0.00032, 0.0044),
-                                                           (0.090, 0.0103)),
-    "1 ms Gauss-Seidel, no adaptation": (0.001, "gauss-seidel", False, (0.0008, 0.0109), (0.036, 0.0030)),
+    "1 ms Gauss-Seidel": (0.001, "gauss-seidel", True, (0.00048, 0.0062), (0.046, 0.0060)),
+    "1 ms Jacobi": (0.001, "jacobi", True, (0.00048, 0.0062), (0.048, 0.0062)),
+    "2 ms Gauss-Seidel (the largest the design allows)": (0.002, "gauss-seidel", True, (0.00048, 0.0062),
+                                                           (0.094, 0.0123)),
+    "1 ms Gauss-Seidel, no adaptation": (0.001, "gauss-seidel", False, (0.00103, 0.0140), (0.039, 0.0037)),
 }
 FROZEN = {"controller.k_f_q1": 1e-12, "controller.k_f_q2": 1e-12, "controller.k_mu": 1e-12}
 
 
 @pytest.mark.parametrize("case", RUNS)
 def test_the_arm_flies_through_the_master(arm_system, case):
-    """Inside the residual set ||T^-1|| Phi / lambda = 0.0099 rad with the adaptation, in both orders and at the
-    largest step; without it e_q2 leaves it; never on a torque limit. Pinned to 10 %."""
+    """Inside the residual set ||T^-1|| Phi / lambda = 0.0095 rad with the adaptation, in both orders and at the
+    largest step, the payload ignored by the design; without it e_q2 leaves it; never on a torque limit. Pinned
+    to 10 %."""
     step, order, adapt, errors, changes = RUNS[case]
     results = loop.run(arm_system, step, order, None if adapt else FROZEN)
     measured_errors, measured_changes, limited = loop.judged(results, OUTPUTS, COMMANDS, JUDGED_AFTER)
@@ -101,7 +101,7 @@ def test_the_arm_flies_through_the_master(arm_system, case):
     np.testing.assert_allclose(measured_errors, errors, rtol=0.1)
     np.testing.assert_allclose(measured_changes, changes, rtol=0.1)
     assert limited == 0.0
-    residual_set = 0.0099
+    residual_set = 0.0095
     assert (measured_errors < residual_set).all() == adapt
 
 

@@ -19,9 +19,7 @@ def without_transform(text):
 
 def paper_design():
     """No transform and the constants the theorem seems to ask: b at B's true lambda_min (0.09 rad/s2.N.m),
-    delta_mu = Delta = eps_mu = 0.015, Phi = 0.05, lambda = 5, the robust terms at 0.2; the [plant] table's
-    nominal model (no payload)."""
-    text = set_keys(without_transform(DESCRIPTION.read_text()), **{
+    delta_mu = Delta = eps_mu = 0.015, Phi = 0.05, lambda = 5, the robust terms at 0.2."""
+    return set_keys(without_transform(DESCRIPTION.read_text()), **{
         "lambda": "[5.0, 5.0]", "delta_mu": "0.015", "Delta": "0.015", "b": "0.09", "eps_mu": "0.015",
         "Phi": "0.05", "mu_initial": "1.0", "sigma_v": "0.2", "sigma_f": "0.2"})
-    return text.replace('"two_link_arm:model"', '"two_link_arm:nominal"')
