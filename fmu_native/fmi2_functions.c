@@ -628,18 +628,21 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentCommunicationPoint) {
     instance *c = component;
     char reason[MODEL_REASON], time[32];
+    int done;
     (void)noSetFMUStatePriorToCurrentCommunicationPoint;
     if (wrong_interface(c, "fmi2DoStep", fmi2CoSimulation) || out_of_sequence(c, "fmi2DoStep", STEP_COMPLETE))
         return fmi2Error;
 #ifdef MODEL_TIMED
     model_set_time(c->data, currentCommunicationPoint);
 #endif
-    if (model_do_step(c->data, communicationStepSize, reason CACHE(c)) != 0) {
+    done = model_do_step(c->data, communicationStepSize, reason CACHE(c));
+    if (done < 0) {
         model_repr(currentCommunicationPoint, time);
         log_message(c, fmi2Discard, 0, "step at t = %s s refused: %s", time, reason);
         c->state = STEP_FAILED;
         return fmi2Discard;
     }
+    if (done > 0) log_message(c, fmi2Warning, 0, "%s", reason);  /* stepped, with the model's warning */
     c->time = currentCommunicationPoint + communicationStepSize;
     return fmi2OK;
 }

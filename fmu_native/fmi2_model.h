@@ -16,7 +16,8 @@
  *   nothing, because the layer checks every element before it sets any;
  * - a function that can fail returns 0, or -1 with a one-line reason in `reason` (MODEL_REASON characters
  *   at most); the layer logs it after the FMI function's name and answers fmi2Error (model_do_step and
- *   model_derivatives: fmi2Discard, the model's validity refusing the step or the point). */
+ *   model_derivatives: fmi2Discard, the model's validity refusing the step or the point); model_do_step may
+ *   also return 1: it stepped, and `reason` holds a warning the layer logs (the step answers fmi2OK). */
 
 #ifndef FMI2_MODEL_H
 #define FMI2_MODEL_H

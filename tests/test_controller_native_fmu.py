@@ -28,6 +28,8 @@ from test_native_layer import check_win64_dll
 
 from fmi_support import Slave, initialize_isolated
 from hypersonic_cosim.closed_loop.report import INTEGRAL_OPTION, OUTPUT_FEEDBACK, controller_overrides
+from hypersonic_cosim.fmu_controller.adapter import _beyond_max_step
+from hypersonic_cosim.fmu_controller.description import winged_cone
 
 #: the FMU parameters of the winged-cone cases (the record's fields as the FMU's parameter names)
 SETTINGS = {"paper": {}, "integral": INTEGRAL_OPTION, "measurement": OUTPUT_FEEDBACK}
@@ -256,3 +258,17 @@ def test_a_step_that_is_not_positive_is_discarded_with_the_python_fmus_reason(bu
         with pytest.raises(FMICallException, match=r"status 2 \(discard\)"):
             fmu.fmu.doStep(0.0, 0.0)
         assert "step at t = 0.0 s refused: the communication step 0.0 s must be finite and > 0" in fmu.log_text()
+
+
+def test_a_first_step_beyond_max_step_is_warned_in_the_python_fmus_words(built_fmus):
+    """The pythonfmu FMU's warning (adapter._beyond_max_step) at the first step only; the step itself goes on."""
+    expected = _beyond_max_step("the host's communication step", 0.01, winged_cone().parameters())
+    with Slave(built_fmus["AdaptiveSlidingControllerNative.fmu"]) as fmu:
+        fmu.initialize()
+        fmu.fmu.doStep(0.0, 0.01)
+        fmu.fmu.doStep(0.01, 0.01)
+        assert fmu.log_text().count(expected) == 1, fmu.log_text()
+    with Slave(built_fmus["AdaptiveSlidingControllerNative.fmu"]) as fmu:
+        fmu.initialize()
+        fmu.fmu.doStep(0.0, 0.005)  # max_step itself: no warning
+        assert "exceeds max_step" not in fmu.log_text()

@@ -214,6 +214,24 @@ int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_
     return 0;
 }
 
+/* The pythonfmu FMU's warning at its first step when the host's step exceeds max_step (adapter._beyond_max_step,
+ * in its words): 1 with the warning in `reason`, else 0. */
+static int beyond_max_step(const double *values, double dt, char reason[MODEL_REASON]) {
+    ctrl_parameter_storage storage;
+    ctrl_parameters p;
+    char step[32], largest[32], layer[32];
+    ctrl_parameters_from(values, &storage, &p);
+    if (!(dt > p.max_step * (1 + 1e-9))) return 0;
+    model_repr(dt, step);
+    model_repr(p.max_step, largest);
+    model_repr(p.Phi, layer);
+    snprintf(reason, MODEL_REASON, "the host's communication step = %s s exceeds max_step = %s s, the largest the "
+             "design is verified for (beyond it the boundary layer Phi = %s may let the commands chatter, the more "
+             "so with a step of delay: raise Phi, README 'The controller where it is dropped')", step, largest,
+             layer);
+    return 1;
+}
+
 /* The weights over dt with the inputs held, then the law of the same input terms with the new weights (the
  * Python FMU's outputs after a step, before any input is set): one core for both. */
 int model_do_step(model_data *m, double dt, char reason[MODEL_REASON], void **cache) {
@@ -237,9 +255,10 @@ int model_do_step(model_data *m, double dt, char reason[MODEL_REASON], void **ca
     }
     ctrl_outputs(core, m->outputs);
     ctrl_get_state(core, m->state);
-    m->started = 1;  /* the operating point of the first step stays */
     m->current = 1;
-    return 0;
+    if (m->started) return 0;
+    m->started = 1;  /* the operating point of the first step stays */
+    return beyond_max_step(m->values, dt, reason);
 }
 
 /* no continuous states: a Co-Simulation-only model (MODEL.continuous_states is 0, the layer never calls these) */
