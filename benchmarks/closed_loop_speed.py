@@ -36,11 +36,27 @@ simulate_ssp(sys.argv[1], stop_time=float(sys.argv[2]), algorithm=sys.argv[3], o
 print(json.dumps(time.perf_counter() - start))
 """
 DIRECT = """
-import dataclasses, json, sys, time
+import dataclasses, importlib, importlib.abc, importlib.util, json, sys, time
 sys.path[:0] = sys.argv[2].split("|")  # the cores as the FMUs ship them: compiled beside their sources
+
+
+class Shipped(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    # hypersonic_cosim.fmu_X... is the compiled fmu_X... the FMUs carry (one module object under both names)
+    def find_spec(self, name, path=None, target=None):
+        shipped = name.partition(".")[2]
+        if name.startswith("hypersonic_cosim.fmu_") and shipped.split(".")[0] in PACKAGES:
+            return importlib.util.spec_from_loader(name, self)
+    def create_module(self, spec):
+        return importlib.import_module(spec.name.partition(".")[2])
+    def exec_module(self, module):
+        pass
+
+
+PACKAGES = ("fmu_plant", "fmu_controller", "fmu_reference")
+sys.meta_path.insert(0, Shipped())
 from hypersonic_cosim.closed_loop.direct import run
-import hypersonic_cosim.fmu_controller.controller, fmu_plant.dynamics
-assert fmu_controller.controller.__file__.endswith(".so") and fmu_plant.dynamics.__file__.endswith(".so")
+import hypersonic_cosim.fmu_controller.controller as controller, hypersonic_cosim.fmu_plant.dynamics as dynamics
+assert controller.__file__.endswith(".so") and dynamics.__file__.endswith(".so")
 from hypersonic_cosim.closed_loop.scenario import Scenario
 scenario = dataclasses.replace(Scenario(), duration=float(sys.argv[1]))
 start = time.perf_counter()
@@ -49,7 +65,7 @@ print(json.dumps(time.perf_counter() - start))
 """
 BASELINE = """
 import json, sys, time
-from hypersonic_cosim.master.master import run
+from cosim.master import run  # the baseline commit's own master, from its checkout (the working folder)
 start = time.perf_counter()
 run(sys.argv[1], sys.argv[4], stop_time=float(sys.argv[2]), algorithm=sys.argv[3])
 print(json.dumps(time.perf_counter() - start))
