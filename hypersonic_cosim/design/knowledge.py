@@ -55,11 +55,12 @@ def _number(table, key, where, positive=True):
     return float(value)
 
 
-def _per_channel(table, key, where, m):
+def per_channel(table, key, m):
+    """The [plant] table's ``key``: a list of m finite numbers, one per output."""
     values = table[key]
     if not isinstance(values, list) or len(values) != m:
-        raise KnowledgeError(f"{where}.{key}: must be a list of {m} numbers, one per output")
-    return tuple(_number({key: v}, key, where, positive=False) for v in values)
+        raise KnowledgeError(f"[plant].{key}: must be a list of {m} numbers, one per output")
+    return tuple(_number({key: v}, key, "[plant]", positive=False) for v in values)
 
 
 def _boundary(low, high):
@@ -82,7 +83,7 @@ def stated(table, m, transform):
         raise KnowledgeError(f"{where}.sigma_max: {sigma!r} is below sym_eig_max = {high!r} (it bounds it)")
     spread = _number(table, "spread", where, positive=False) if "spread" in table else (high - low) / 2
     source = "stated in [plant]" + (" (of T^T B T)" if transform is not None else "")
-    return PlantKnowledge(low, high, sigma, spread, _per_channel(table, "drift_bound", where, m),
+    return PlantKnowledge(low, high, sigma, spread, per_channel(table, "drift_bound", m),
                           _boundary(low, sigma), source)
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from hypersonic_cosim.fmu_controller.description import load_description
 from hypersonic_cosim.fmu_controller.variables import controller_table
 
-from .knowledge import KnowledgeError, plant_knowledge
+from .knowledge import KnowledgeError, per_channel, plant_knowledge
 from .procedure import design, propose_transform
 
 #: the exit codes: every condition met; a condition broken (the report says which, and proposes)
@@ -32,19 +32,11 @@ def _value(value):
     return "-" if value is None else f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
-def _per_channel(plant, key, m, default):
-    values = plant.get(key, default)
-    if values is None:
-        return None
-    if not isinstance(values, list) or len(values) != m or not all(isinstance(v, (int, float)) for v in values):
-        raise KnowledgeError(f"[plant].{key}: must be a list of {m} numbers, one per output")
-    return tuple(float(v) for v in values)
-
-
 def _section(description, knowledge, step, order, plant, units):
     m = len(description.outputs)
-    references = _per_channel(plant, "reference_bound", m, [0.0] * m)
-    result = design(description, knowledge, step, order, references, _per_channel(plant, "tolerance", m, None))
+    references = per_channel(plant, "reference_bound", m) if "reference_bound" in plant else (0.0,) * m
+    tolerance = per_channel(plant, "tolerance", m) if "tolerance" in plant else None
+    result = design(description, knowledge, step, order, references, tolerance)
     k = knowledge
     lines = [f"plant: {k.source}",
              f"  the gain the law sees: lambda((A + A^T)/2) in [{k.sym_eig_min:.4g}, {k.sym_eig_max:.4g}], "
