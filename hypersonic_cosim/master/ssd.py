@@ -320,7 +320,7 @@ def with_units(connection, start, end):
     if start.name != end.name:
         convert = None if connection.suppressed else conversion(start, end)
         if convert is None and connection.transformation is None:
-            ends = connection.where.rpartition("Connection ")[2].split(" -> ")
+            ends = (".".join(connection.start), ".".join(connection.end))
             unitless = [name for name, unit in zip(ends, (start, end)) if not unit.name]
             hint = (f": {unitless[0]} has no unit (neither its connector nor its FMU's variable declares one; "
                     f"pythonfmu FMUs declare none): declare it on the connector, <ssc:Real unit=\"...\"/> with the "
