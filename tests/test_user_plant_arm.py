@@ -66,15 +66,9 @@ def test_from_the_nominal_model_the_design_gives_the_transform(tmp_path):
 
 @pytest.fixture(scope="module")
 def arm_system(tmp_path_factory):
-    work = tmp_path_factory.mktemp("arm")
-    plant = loop.pythonfmu_build("two_link_arm_fmu.py", ["two_link_arm.py"], work / "plant")
-    controller = loop.export("export-controller", "two_link_arm.toml", work / "controller")
-    reference = loop.export("export-reference", "two_link_arm_reference.toml", work / "reference")
-    connections = [("reference", n, "controller", n) for q in OUTPUTS for n in (f"{q}_d", f"{q}_d_dot", f"{q}_d_ddot")]
-    connections += [("plant", n, "controller", n) for n in ("q1", "q1_dot", "q2", "q2_dot")]
-    connections += [("controller", n, "plant", n) for n in COMMANDS]
-    return loop.write_system(work / "Arm", "Arm", {"reference": reference, "controller": controller, "plant": plant},
-                             connections, 0.001, STOP, PLANT_UNITS)
+    return loop.user_system(tmp_path_factory.mktemp("arm"), "Arm", ("two_link_arm_fmu.py", ["two_link_arm.py"]),
+                            ("two_link_arm.toml", "two_link_arm_reference.toml"), {"q1": 2, "q2": 2},
+                            ("q1", "q1_dot", "q2", "q2_dot"), COMMANDS, PLANT_UNITS, STOP)
 
 
 #: (step [s], order, adaptation): measured errors |e_q1|, |e_q2| [rad] and step-to-step changes of tau1, tau2
@@ -86,7 +80,6 @@ RUNS = {
                                                            (0.094, 0.0123)),
     "1 ms Gauss-Seidel, no adaptation": (0.001, "gauss-seidel", False, (0.00103, 0.0140), (0.039, 0.0037)),
 }
-FROZEN = {"controller.k_f_q1": 1e-12, "controller.k_f_q2": 1e-12, "controller.k_mu": 1e-12}
 
 
 @pytest.mark.parametrize("case", RUNS)
@@ -94,15 +87,7 @@ def test_the_arm_flies_through_the_master(arm_system, case):
     """Inside the residual set ||T^-1|| Phi / lambda = 0.0095 rad with the adaptation, in both orders and at the
     largest step, the payload ignored by the design; without it e_q2 leaves it; never on a torque limit. Pinned
     to 10 %."""
-    step, order, adapt, errors, changes = RUNS[case]
-    results = loop.run(arm_system, step, order, None if adapt else FROZEN)
-    measured_errors, measured_changes, limited = loop.judged(results, OUTPUTS, COMMANDS, JUDGED_AFTER)
-    print(f"{case}: |e| {measured_errors}, |du| per step {measured_changes} N.m, on a limit {limited:.1%}")
-    np.testing.assert_allclose(measured_errors, errors, rtol=0.1)
-    np.testing.assert_allclose(measured_changes, changes, rtol=0.1)
-    assert limited == 0.0
-    residual_set = 0.0095
-    assert (measured_errors < residual_set).all() == adapt
+    loop.check_run(arm_system, RUNS[case], OUTPUTS, COMMANDS, JUDGED_AFTER, 0.0095, case)
 
 
 def test_b_at_the_true_bound_without_the_transform_fails(arm_system, tmp_path):

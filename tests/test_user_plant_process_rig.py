@@ -78,19 +78,9 @@ def test_the_design_command_proposes_the_description_s_constants():
 
 @pytest.fixture(scope="module")
 def rig_system(tmp_path_factory):
-    work = tmp_path_factory.mktemp("rig")
-    plant = loop.pythonfmu_build("process_rig_fmu.py", ["process_rig.py"], work / "plant")
-    controller = loop.export("export-controller", "process_rig.toml", work / "controller")
-    reference = loop.export("export-reference", "process_rig_reference.toml", work / "reference")
-    # the controller reads each reference with its derivatives up to r_i: h_d, h_d_dot; x_d .. x_d_ddot;
-    # theta_d .. theta_d_dddot
-    suffixes = ("", "_dot", "_ddot", "_dddot")
-    connections = [("reference", f"{y}_d{s}", "controller", f"{y}_d{s}")
-                   for y, r in zip(OUTPUTS, (1, 2, 3)) for s in suffixes[:r + 1]]
-    connections += [("plant", n, "controller", n) for n in MEASURED]
-    connections += [("controller", n, "plant", n) for n in COMMANDS]
-    return loop.write_system(work / "Rig", "Rig", {"reference": reference, "controller": controller, "plant": plant},
-                             connections, 0.001, STOP, PLANT_UNITS)
+    return loop.user_system(tmp_path_factory.mktemp("rig"), "Rig", ("process_rig_fmu.py", ["process_rig.py"]),
+                            ("process_rig.toml", "process_rig_reference.toml"), dict(zip(OUTPUTS, (1, 2, 3))),
+                            MEASURED, COMMANDS, PLANT_UNITS, STOP)
 
 
 #: (step [s], order, adaptation): measured errors |e_h| [m], |e_x| [m], |e_theta| [rad] and step-to-step
@@ -103,8 +93,6 @@ RUNS = {
     "1 ms Gauss-Seidel, no adaptation": (0.001, "gauss-seidel", False, (0.0039, 0.0112, 0.0037),
                                          (2.27e-4, 1.47e-3, 2.21e-3)),
 }
-FROZEN = {"controller.k_f_h": 1e-12, "controller.k_f_x": 1e-12, "controller.k_f_theta": 1e-12,
-          "controller.k_mu": 1e-12}
 
 
 @pytest.mark.parametrize("case", RUNS)
@@ -112,11 +100,4 @@ def test_the_rig_runs_through_the_master(rig_system, case):
     """Inside the residual set (0.013 m, 0.005 m, 0.0045 rad) with the adaptation, in both orders and at the
     largest step; without it e_x is 2.2 times its residual set (e_h and e_theta stay inside, 2.5 and 1.2 times
     their errors with it); never on a limit. Pinned to 10 %."""
-    step, order, adapt, errors, changes = RUNS[case]
-    results = loop.run(rig_system, step, order, None if adapt else FROZEN)
-    measured_errors, measured_changes, limited = loop.judged(results, OUTPUTS, COMMANDS, JUDGED_AFTER)
-    print(f"{case}: |e| {measured_errors}, |du| per step {measured_changes} (m3/s, N, V), on a limit {limited:.1%}")
-    np.testing.assert_allclose(measured_errors, errors, rtol=0.1)
-    np.testing.assert_allclose(measured_changes, changes, rtol=0.1)
-    assert limited == 0.0
-    assert (measured_errors < RESIDUAL_SET).all() == adapt
+    loop.check_run(rig_system, RUNS[case], OUTPUTS, COMMANDS, JUDGED_AFTER, RESIDUAL_SET, f"{case} (m3/s, N, V)")

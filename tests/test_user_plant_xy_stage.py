@@ -92,15 +92,9 @@ def test_without_a_transform_the_design_gives_the_description_s(tmp_path):
 
 @pytest.fixture(scope="module")
 def stage_system(tmp_path_factory):
-    work = tmp_path_factory.mktemp("stage")
-    plant = loop.pythonfmu_build("xy_stage_fmu.py", ["xy_stage.py"], work / "plant")
-    controller = loop.export("export-controller", "xy_stage.toml", work / "controller")
-    reference = loop.export("export-reference", "xy_stage_reference.toml", work / "reference")
-    connections = [("reference", n, "controller", n) for q in OUTPUTS for n in (f"{q}_d", f"{q}_d_dot", f"{q}_d_ddot")]
-    connections += [("plant", n, "controller", n) for n in ("x", "x_dot", "y", "y_dot")]
-    connections += [("controller", n, "plant", n) for n in COMMANDS]
-    return loop.write_system(work / "Stage", "Stage", {"reference": reference, "controller": controller,
-                                                       "plant": plant}, connections, 0.001, STOP, PLANT_UNITS)
+    return loop.user_system(tmp_path_factory.mktemp("stage"), "Stage", ("xy_stage_fmu.py", ["xy_stage.py"]),
+                            ("xy_stage.toml", "xy_stage_reference.toml"), {"x": 2, "y": 2},
+                            ("x", "x_dot", "y", "y_dot"), COMMANDS, PLANT_UNITS, STOP)
 
 
 #: (step [s], order, adaptation): measured errors |e_x|, |e_y| [m] and step-to-step changes of F1, F2 [N] after
@@ -112,19 +106,11 @@ RUNS = {
                                                            (0.0321, 0.00973)),
     "1 ms Gauss-Seidel, no adaptation": (0.001, "gauss-seidel", False, (0.00173, 0.00145), (0.0159, 0.0148)),
 }
-FROZEN = {"controller.k_f_x": 1e-12, "controller.k_f_y": 1e-12, "controller.k_mu": 1e-12}
 
 
 @pytest.mark.parametrize("case", RUNS)
 def test_the_stage_traces_its_circle_through_the_master(stage_system, case):
     """Inside the residual set 0.00099 m with the adaptation, in both orders and at the largest step; without it
     both errors leave it (1.75 and 1.47 times it); never on a force limit. Pinned to 10 %."""
-    step, order, adapt, errors, changes = RUNS[case]
-    results = loop.run(stage_system, step, order, None if adapt else FROZEN)
-    measured_errors, measured_changes, limited = loop.judged(results, OUTPUTS, COMMANDS, JUDGED_AFTER)
-    print(f"{case}: |e| {measured_errors} m, |du| per step {measured_changes} N, on a limit {limited:.1%}")
-    np.testing.assert_allclose(measured_errors, errors, rtol=0.1)
-    np.testing.assert_allclose(measured_changes, changes, rtol=0.1)
-    assert limited == 0.0
-    assert (measured_errors < RESIDUAL_SET).all() == adapt
-    assert (measured_errors > RESIDUAL_SET).all() == (not adapt)
+    errors = loop.check_run(stage_system, RUNS[case], OUTPUTS, COMMANDS, JUDGED_AFTER, RESIDUAL_SET, f"{case} (N)")
+    assert (errors > RESIDUAL_SET).all() == (not RUNS[case][2])  # without adaptation both leave it

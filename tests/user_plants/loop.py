@@ -96,3 +96,40 @@ def judged(results, outputs, commands, after):
     errors = np.array([np.abs(results[f"controller.e_{o}"][late]).max() for o in outputs])
     changes = np.array([np.abs(np.diff(results[f"controller.{c}"][late])).max() for c in commands])
     return errors, changes, float(np.mean(results["controller.limited"][late]))
+
+
+def user_system(work, name, plant, descriptions, references, measured, commands, units, stop):
+    """The user's loop built and written: ``plant`` (script, project files) built by pythonfmu, the controller
+    and reference ``descriptions`` (TOMLs) exported; the reference's channels ``references`` {output: r_i}
+    feed the controller's inputs y_d .. y_d^(r_i), the plant's ``measured`` outputs its measured inputs and its
+    ``commands`` the plant."""
+    from hypersonic_cosim.fmu_controller.variables import derivative_name
+    plant_fmu = pythonfmu_build(*plant, work / "plant")
+    controller = export("export-controller", descriptions[0], work / "controller")
+    reference = export("export-reference", descriptions[1], work / "reference")
+    connections = [("reference", n, "controller", n) for y, r in references.items()
+                   for n in (derivative_name(f"{y}_d", k) for k in range(r + 1))]
+    connections += [("plant", n, "controller", n) for n in measured]
+    connections += [("controller", n, "plant", n) for n in commands]
+    return write_system(work / name, name, {"reference": reference, "controller": controller, "plant": plant_fmu},
+                        connections, 0.001, stop, units)
+
+
+def frozen(outputs):
+    """The controller's parameters that switch its adaptation off (the weights stay at their start)."""
+    return {**{f"controller.k_f_{o}": 1e-12 for o in outputs}, "controller.k_mu": 1e-12}
+
+
+def check_run(system, run_case, outputs, commands, after, residual_set, label):
+    """Run one case (step, order, adaptation, pinned errors, pinned command changes) of a user's loop: its
+    figures pinned to 10 %, never on a limit, inside ``residual_set`` exactly when adapting; the measured
+    errors returned."""
+    step, order, adapt, errors, changes = run_case
+    results = run(system, step, order, None if adapt else frozen(outputs))
+    measured_errors, measured_changes, limited = judged(results, outputs, commands, after)
+    print(f"{label}: |e| {measured_errors}, |du| per step {measured_changes}, on a limit {limited:.1%}")
+    np.testing.assert_allclose(measured_errors, errors, rtol=0.1)
+    np.testing.assert_allclose(measured_changes, changes, rtol=0.1)
+    assert limited == 0.0
+    assert (measured_errors < np.asarray(residual_set)).all() == adapt
+    return measured_errors
