@@ -708,3 +708,18 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2Stri
     (void)s; (void)value;
     return no_status(c, "fmi2GetStringStatus");
 }
+
+#ifdef MODEL_CO_SIMULATION_ONLY
+/* no continuous states: never called (fmi2Instantiate refuses Model Exchange), defined once here for every
+ * such model */
+void model_get_states(const model_data *m, double x[]) { (void)m; (void)x; }
+void model_set_states(model_data *m, const double x[]) { (void)m; (void)x; }
+int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON] MODEL_CACHE_ARGUMENT) {
+    (void)m; (void)dx;
+#ifdef MODEL_CACHED
+    (void)cache;
+#endif
+    snprintf(reason, MODEL_REASON, "no Model Exchange: the model has no continuous states");
+    return -1;
+}
+#endif

@@ -104,4 +104,8 @@ int model_state_restore_check(const model_data *candidate, char reason[MODEL_REA
 void model_set_time(model_data *m, double time);
 #endif
 
+/* A model without continuous states (Co-Simulation only: the layer refuses Model Exchange where
+ * MODEL.continuous_states is 0) defines MODEL_CO_SIMULATION_ONLY before it includes this header: the layer then
+ * supplies model_get_states, model_set_states and model_derivatives itself, which it never calls. */
+
 #endif

@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <string.h>
 #define MODEL_CACHED  /* the core, kept between calls (see above) */
+#define MODEL_CO_SIMULATION_ONLY  /* the layer supplies the Model Exchange functions it never calls */
 #include "fmi2_model.h"
 #include "model_repr.h"
 #include "controller_core.h"
@@ -259,15 +260,6 @@ int model_do_step(model_data *m, double dt, char reason[MODEL_REASON], void **ca
     if (m->started) return 0;
     m->started = 1;  /* the operating point of the first step stays */
     return beyond_max_step(m->values, dt, reason);
-}
-
-/* no continuous states: a Co-Simulation-only model (MODEL.continuous_states is 0, the layer never calls these) */
-void model_get_states(const model_data *m, double x[]) { (void)m; (void)x; }
-void model_set_states(model_data *m, const double x[]) { (void)m; (void)x; }
-int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON], void **cache) {
-    (void)m; (void)dx; (void)cache;
-    snprintf(reason, MODEL_REASON, "no Model Exchange: the controller has no continuous states");
-    return -1;
 }
 
 /* A restored state must be one this controller could have reached: its inputs finite, its flags 0 or 1, and,

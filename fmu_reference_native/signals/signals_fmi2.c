@@ -7,6 +7,7 @@
  * keeping). Every output is a function of time alone, computed when read. Co-Simulation only: no continuous state. */
 #include <stdio.h>
 #define MODEL_TIMED
+#define MODEL_CO_SIMULATION_ONLY  /* the layer supplies the Model Exchange functions it never calls */
 #include "fmi2_model.h"
 #include "model_clock.h"
 #include "signals_core.h"
@@ -55,14 +56,6 @@ int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_
 
 /* DescribedReference.step (ReferenceGenerator's), at the communication point model_set_time gave */
 int model_do_step(model_data *m, double dt, char reason[MODEL_REASON]) { return clock_step(&m->clock, dt, reason); }
-
-/* no continuous states (MODEL.continuous_states is 0: the layer refuses Model Exchange) */
-void model_get_states(const model_data *m, double x[]) { (void)m; (void)x; }
-void model_set_states(model_data *m, const double x[]) { (void)m; (void)x; }
-int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON]) {
-    (void)m; (void)dx; (void)reason;
-    return 0;
-}
 
 /* a restored state must be one this reference could have reached: Co-Simulation, a clock a run could reach */
 int model_state_restore_check(const model_data *candidate, char reason[MODEL_REASON]) {

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 #define MODEL_TIMED
+#define MODEL_CO_SIMULATION_ONLY  /* the layer supplies the Model Exchange functions it never calls */
 #include "fmi2_model.h"
 #include "model_clock.h"
 #include "reference_core.h"
@@ -90,14 +91,6 @@ int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_
 
 /* ReferenceGenerator.step, at the communication point model_set_time gave */
 int model_do_step(model_data *m, double dt, char reason[MODEL_REASON]) { return clock_step(&m->clock, dt, reason); }
-
-/* no continuous states (MODEL.continuous_states is 0: the layer refuses Model Exchange) */
-void model_get_states(const model_data *m, double x[]) { (void)m; (void)x; }
-void model_set_states(model_data *m, const double x[]) { (void)m; (void)x; }
-int model_derivatives(model_data *m, double dx[], char reason[MODEL_REASON]) {
-    (void)m; (void)dx; (void)reason;
-    return 0;
-}
 
 /* A restored state must be one this generator could have reached: a known interface, a clock a run could reach,
  * and commands that are those of its parameters (bit for bit: the same computation), as the Python adapter
