@@ -34,6 +34,7 @@ class HypersonicPlant(TableSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self.start_time = 0.0  # fmi2SetupExperiment's, the core's time at initialization
         self._point = self._simulation = None
         self.initialize()  # the defaults are valid: outputs hold the trim from the start
 
@@ -43,11 +44,16 @@ class HypersonicPlant(TableSlave):
     def parameters_changed(self):
         self._simulation = None  # rebuilt, with the trim, at initialization
 
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        super().setup_experiment(start_time, stop_time, tolerance)
+        if self._simulation is not None and self._simulation.time != self.start_time:
+            self._simulation = None  # rebuilt at initialization, from the new start time
+
     def initialize(self):
         if self._simulation is not None:
             return
         try:
-            self._point, self._simulation = self._configuration().start()
+            self._point, self._simulation = self._configuration().start(self.start_time)
         except PlantError as error:
             self.report(f"invalid parameters: {error}")
             raise
@@ -64,7 +70,7 @@ class HypersonicPlant(TableSlave):
     def calculated(self, name):
         if self._simulation is None:
             try:
-                self._point, self._simulation = self._configuration().start()
+                self._point, self._simulation = self._configuration().start(self.start_time)
             except PlantError as error:
                 self.refuse(f"{name} cannot be computed: invalid parameters: {error}")
                 return math.nan
@@ -83,7 +89,8 @@ class HypersonicPlant(TableSlave):
     def core_state(self):
         sim = self._simulation
         return None if sim is None else {"state": list(sim.state), "elevator": sim.elevator, "throttle": sim.throttle,
-                                         "noise": list(sim.measurement_noise), "generator": sim.noise.get_state()}
+                                         "time": sim.time, "noise": list(sim.measurement_noise),
+                                         "generator": sim.noise.get_state()}
 
     def set_core_state(self, state):
         self._simulation = None
@@ -91,6 +98,7 @@ class HypersonicPlant(TableSlave):
             self.initialize()
             sim = self._simulation
             sim.state, sim.elevator, sim.throttle = tuple(state["state"]), state["elevator"], state["throttle"]
+            sim.time = state["time"]
             sim.measurement_noise = tuple(state["noise"])
             sim.noise.set_state(state["generator"])
             self._refresh_outputs()

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 from .actuators import Actuators
 from .errors import InvalidParameterError
+from .fault import ElevatorFault
 from .sensors import Sensors
 from .simulation import DEFAULT_ALPHA_LIMIT, DEFAULT_MAX_SUBSTEP, PlantSimulation
 from .trim import trim
@@ -28,9 +29,11 @@ class PlantConfiguration:
     max_substep: float = DEFAULT_MAX_SUBSTEP       #: [s]
     actuators: Actuators = field(default_factory=Actuators)
     sensors: Sensors = field(default_factory=Sensors)
+    fault: ElevatorFault = field(default_factory=ElevatorFault)
 
-    def start(self):
-        """(the trim, the simulation at trim + offset); raises InvalidParameterError naming what is wrong."""
+    def start(self, time=0.0):
+        """(the trim, the simulation at trim + offset from ``time`` [s] on); raises InvalidParameterError naming
+        what is wrong. The trim is the nominal vehicle's, the fault's elevator too (:mod:`fmu_plant.fault`)."""
         point = trim(self.vehicle.check(), self.trim_mach, self.trim_altitude)
         throttle = point.inputs[0]
         if not self.actuators.check().throttle_min <= throttle <= self.actuators.throttle_max:
@@ -39,4 +42,4 @@ class PlantConfiguration:
                                         f"{self.actuators.throttle_max!r}]")
         initial = [x + d for x, d in zip(point.state, self.initial_offset)]
         return point, PlantSimulation(self.vehicle, initial, self.alpha_limit, self.max_substep, self.actuators,
-                                      point.inputs[1], self.sensors)
+                                      point.inputs[1], self.sensors, self.fault, time)

@@ -11,6 +11,7 @@ from .actuators import Actuators, applied_throttle, moved_elevator
 from .derivatives import outputs
 from .dynamics import STATE_NAMES, rates
 from .errors import EnvelopeError, InvalidInputError, InvalidParameterError
+from .fault import ElevatorFault
 from .sensors import SensorNoise, Sensors
 from .vehicle import VehicleParameters
 
@@ -57,10 +58,17 @@ class PlantSimulation:
         Elevator and throttle limits (:mod:`fmu_plant.actuators`).
     elevator : float or None
         The elevator's deflection at the start [rad] (the trim's); None: wherever the first command puts it.
+    sensors : Sensors
+        The sensor noise (:mod:`fmu_plant.sensors`).
+    fault : ElevatorFault
+        The elevator fault (:mod:`fmu_plant.fault`); None: none.
+    time : float
+        The simulation's time at the start [s] (the FMU's start time); each step advances it by its size.
     """
 
     def __init__(self, params: VehicleParameters, initial_state, alpha_limit=DEFAULT_ALPHA_LIMIT,
-                 max_substep=DEFAULT_MAX_SUBSTEP, actuators=None, elevator=None, sensors=None):
+                 max_substep=DEFAULT_MAX_SUBSTEP, actuators=None, elevator=None, sensors=None, fault=None,
+                 time=0.0):
         params.check()
         self.noise = SensorNoise(sensors or Sensors())
         self.measurement_noise = self.noise.next()  #: the noise on (V, h) at the current point [ft/s, ft]
@@ -74,7 +82,15 @@ class PlantSimulation:
         for name, value in (("alpha_limit", alpha_limit), ("max_substep", max_substep)):
             if not (math.isfinite(value) and value > 0):
                 raise InvalidParameterError(f"{name} = {value!r} must be finite and > 0")
+        self.fault = (fault or ElevatorFault()).check()
+        if not math.isfinite(time):
+            raise InvalidParameterError(f"start time = {time!r} s is not finite")
+        self.time = float(time)  #: [s]: the start time plus the steps taken (a running sum, as a master's clock)
         self.params = params
+        #: the vehicle from the fault's time on; a factor of 1 is no fault, never cuts a step (inf), and so
+        #: leaves every run as it was without the fault
+        self.faulty_params = self.fault.faulty(params)
+        self.fault_time = self.fault.time if self.fault.factor != 1.0 else math.inf
         self.alpha_limit = alpha_limit
         self.max_substep = max_substep
         state = tuple(float(v) for v in initial_state)
@@ -116,16 +132,26 @@ class PlantSimulation:
         if dt > MAX_SUBSTEPS * self.max_substep:
             raise InvalidInputError(f"step size = {dt!r} s needs more than {MAX_SUBSTEPS:.0e} substeps of max_substep "
                                     f"= {self.max_substep!r} s")
-        substeps = max(1, math.ceil(dt / self.max_substep - 1e-9))  # the 1e-9: dt = n max_substep is n, not n + 1
-        h = dt / substeps
+        start, end, fault_time = self.time, self.time + dt, self.fault_time
+        # a fault starting within the step is a substep boundary: before it the nominal vehicle, from it on the
+        # faulty one, so the fault acts from its time whatever the communication points (a part only as long as
+        # the time's rounding, 1e-18 s, where a step ends about at the fault, is one RK4 substep: harmless)
+        if start < fault_time < end:
+            parts = ((fault_time - start, self.params), (end - fault_time, self.faulty_params))
+        else:
+            parts = ((dt, self.params if start < fault_time else self.faulty_params),)
         x, elevator = self.state, self.elevator
         if elevator is None:
             elevator = min(max(command, -self.actuators.elevator_limit), self.actuators.elevator_limit)
-        for _ in range(substeps):
-            elevator = moved_elevator(elevator, command, self.actuators, h)
-            x = rk4_step(x, (throttle, elevator), self.params, h)
+        for length, params in parts:
+            # equal substeps no longer than max_substep; the 1e-9: length = n max_substep is n, not n + 1
+            substeps = max(1, math.ceil(length / self.max_substep - 1e-9))
+            h = length / substeps
+            for _ in range(substeps):
+                elevator = moved_elevator(elevator, command, self.actuators, h)
+                x = rk4_step(x, (throttle, elevator), params, h)
         self._check_envelope(x)
-        self.state, self.elevator, self.throttle = x, elevator, throttle
+        self.state, self.elevator, self.throttle, self.time = x, elevator, throttle, end
         self.measurement_noise = self.noise.next()
 
     def measured(self):
@@ -136,7 +162,7 @@ class PlantSimulation:
     def outputs(self):
         """(V', V'', h', h'', h''', Mach, qbar, lift, drag, thrust) at the current state, in one evaluation
         (:func:`fmu_plant.derivatives.outputs`)."""
-        return outputs(self.state, self.params)
+        return outputs(self.state, self.params)  # none of them depends on c_e: the nominal vehicle's are the faulty's
 
     def output_derivatives(self):
         """(V', V'', h', h'', h''') at the current state [ft/s^2, ft/s^3, ft/s, ft/s^2, ft/s^3]."""

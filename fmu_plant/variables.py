@@ -61,6 +61,11 @@ PARAMETERS = (
                "actuators.elevator_limit", minimum=0.0, maximum=math.pi / 2),
     _parameter("elevator_rate_limit", "rad/s", "Largest elevator rate (faster commands are followed at this rate)",
                "actuators.elevator_rate_limit", minimum=0.0),
+    _parameter("elevator_fault_time", "s", "Time from which the elevator fault acts (elevator_fault_factor); the "
+               "trim is the healthy elevator's", "fault.time", minimum=0.0),
+    _parameter("elevator_fault_factor", "1", "Factor on the elevator effectiveness c_e from elevator_fault_time on "
+               "(1: no fault; 0.3: effectiveness down 70 percent; 0: elevator lost)", "fault.factor", minimum=0.0,
+               maximum=1.0),
     _parameter("throttle_min", "1", "Smallest throttle command reaching the engine (0: no negative thrust)",
                "actuators.throttle_min", minimum=0.0),
     _parameter("throttle_max", "1", "Largest throttle command reaching the engine (1: stoichiometric fuelling)",

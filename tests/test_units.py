@@ -63,7 +63,9 @@ def _plant_expected():
                     delta_e_trim=ANGLE, beta_c=ONE, delta_e=ANGLE, density_factor=ONE, lift_factor=ONE,
                     drag_factor=ONE, moment_factor=ONE, thrust_factor=ONE,
                     elevator_limit=ANGLE, elevator_rate_limit=per_time(ANGLE), throttle_min=ONE, throttle_max=ONE,
-                    delta_e_actual=ANGLE, beta_c_actual=ONE, V_noise=VELOCITY, h_noise=LENGTH, noise_seed=ONE,
+                    # C_M(delta_e) = f c_e (delta_e - alpha) from the fault's time on: f a factor
+                    elevator_fault_time=TIME, elevator_fault_factor=ONE, delta_e_actual=ANGLE, beta_c_actual=ONE,
+                    V_noise=VELOCITY, h_noise=LENGTH, noise_seed=ONE,
                     V_measured=VELOCITY, h_measured=LENGTH)
     return expected
 

@@ -4,11 +4,14 @@
  * (plant_model.c); the variables are the generated table (plant_interface_generated.h, from
  * fmu_plant.variables). Parameters and inputs are kept by value reference in one array; outputs are computed
  * from the core's state when read; the trim is computed once per change of a parameter. A step or derivative
- * the plant's validity refuses is a discard with the core's reason, as in the Python plant. */
+ * the plant's validity refuses is a discard with the core's reason, as in the Python plant. The plant's time
+ * (its elevator fault acts from a time on) is the core's own, from fmi2SetupExperiment's start time on. */
+#define MODEL_TIMED
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include "fmi2_model.h"
+#include "model_repr.h"
 #include "plant_model.h"
 #include "plant_interface_generated.h"
 
@@ -17,6 +20,8 @@ struct model_data {
     model_interface interface;
     double values[PLANT_VARIABLES];   /* parameters and inputs, by value reference */
     int started;                       /* trim and simulation are those of the present parameters */
+    int initialized;                   /* past fmi2ExitInitializationMode: the core keeps its time */
+    double start_time;                 /* [s] fmi2SetupExperiment's */
     plant_trim_point trim;
     plant_simulation sim;
 };
@@ -35,14 +40,32 @@ void model_set_real(model_data *m, unsigned vr, double value) {
     m->values[vr] = value;
 }
 
+/* fmi2SetupExperiment's start time, then each step's communication point: the core counts its own time from
+ * the start (as HypersonicPlant does), so only the start time is kept */
+void model_set_time(model_data *m, double time) {
+    if (m->initialized || m->start_time == time) return;
+    m->start_time = time;
+    m->started = 0;  /* started again, from the new start time */
+}
+
 /* the trim and simulation of the present parameters */
 static int start(model_data *m, char reason[MODEL_REASON]) {
     plant_configuration config;
     char why[PLANT_REASON];
     if (m->started) return 0;
     plant_configuration_from(m->values, &config);
-    if (plant_start(&config, &m->trim, &m->sim, why) != 0) {
+    if (plant_start(&config, m->start_time, &m->trim, &m->sim, why) != 0) {
         snprintf(reason, MODEL_REASON, "invalid parameters: %.490s", why);
+        return -1;
+    }
+    /* Model Exchange has no time event here (the layer announces none) to put the fault's jump of der(q) at:
+       refused rather than integrated across by a solver that does not know of it */
+    if (m->interface == MODEL_MODEL_EXCHANGE && config.fault.factor != 1.0) {
+        char text[32];
+        model_repr(config.fault.factor, text);
+        snprintf(reason, MODEL_REASON, "invalid parameters: elevator_fault_factor = %s: the native plant's Model "
+                 "Exchange has no elevator fault (no time event at elevator_fault_time); set "
+                 "elevator_fault_factor = 1 or use Co-Simulation", text);
         return -1;
     }
     m->started = 1;
@@ -50,7 +73,11 @@ static int start(model_data *m, char reason[MODEL_REASON]) {
 }
 
 int model_enter_initialization(model_data *m, char reason[MODEL_REASON]) { return start(m, reason); }
-int model_exit_initialization(model_data *m, char reason[MODEL_REASON]) { return start(m, reason); }
+int model_exit_initialization(model_data *m, char reason[MODEL_REASON]) {
+    if (start(m, reason) != 0) return -1;
+    m->initialized = 1;
+    return 0;
+}
 
 /* the applied inputs: Co-Simulation has them from its steps (the elevator's rate limit acts per substep);
  * Model Exchange applies the deflection limit and the throttle range to the input as it is (no rate limit:
@@ -148,6 +175,10 @@ int model_state_restore_check(const model_data *candidate, char reason[MODEL_REA
         return -1;
     }
     if (candidate->interface == MODEL_CO_SIMULATION) {
+        if (!isfinite(candidate->sim.time)) {
+            snprintf(reason, MODEL_REASON, "its time is not finite");
+            return -1;
+        }
         if (plant_check_envelope(&candidate->sim, candidate->sim.state, reason) != 0) return -1;
         if (!(fabs(candidate->sim.elevator) <= candidate->sim.config.actuators.elevator_limit) ||
             !(candidate->sim.throttle >= candidate->sim.config.actuators.throttle_min &&

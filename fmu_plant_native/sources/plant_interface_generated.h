@@ -7,8 +7,8 @@
 #include "plant_model.h"
 
 #define PLANT_MODEL_IDENTIFIER "HypersonicPlantNative"
-#define PLANT_GUID "{47827419-4d6b-5781-9a91-18022adb3daa}"
-#define PLANT_VARIABLES 65
+#define PLANT_GUID "{d86173b5-1f8c-51d3-aa15-60fef0230e5a}"
+#define PLANT_VARIABLES 67
 
 /* value references: the table's order */
 #define VR_mass 0
@@ -36,46 +36,48 @@
 #define VR_alpha_limit 22
 #define VR_elevator_limit 23
 #define VR_elevator_rate_limit 24
-#define VR_throttle_min 25
-#define VR_throttle_max 26
-#define VR_V_noise 27
-#define VR_h_noise 28
-#define VR_noise_seed 29
-#define VR_max_substep 30
-#define VR_V_trim 31
-#define VR_alpha_trim 32
-#define VR_beta_trim 33
-#define VR_delta_e_trim 34
-#define VR_beta_c 35
-#define VR_delta_e 36
-#define VR_V 37
-#define VR_gamma 38
-#define VR_h 39
-#define VR_alpha 40
-#define VR_q 41
-#define VR_beta 42
-#define VR_beta_dot 43
-#define VR_V_dot 44
-#define VR_V_ddot 45
-#define VR_h_dot 46
-#define VR_h_ddot 47
-#define VR_h_dddot 48
-#define VR_Mach 49
-#define VR_qbar 50
-#define VR_lift 51
-#define VR_drag 52
-#define VR_thrust 53
-#define VR_delta_e_actual 54
-#define VR_beta_c_actual 55
-#define VR_V_measured 56
-#define VR_h_measured 57
-#define VR_der_V 58
-#define VR_der_gamma 59
-#define VR_der_h 60
-#define VR_der_alpha 61
-#define VR_der_q 62
-#define VR_der_beta 63
-#define VR_der_beta_dot 64
+#define VR_elevator_fault_time 25
+#define VR_elevator_fault_factor 26
+#define VR_throttle_min 27
+#define VR_throttle_max 28
+#define VR_V_noise 29
+#define VR_h_noise 30
+#define VR_noise_seed 31
+#define VR_max_substep 32
+#define VR_V_trim 33
+#define VR_alpha_trim 34
+#define VR_beta_trim 35
+#define VR_delta_e_trim 36
+#define VR_beta_c 37
+#define VR_delta_e 38
+#define VR_V 39
+#define VR_gamma 40
+#define VR_h 41
+#define VR_alpha 42
+#define VR_q 43
+#define VR_beta 44
+#define VR_beta_dot 45
+#define VR_V_dot 46
+#define VR_V_ddot 47
+#define VR_h_dot 48
+#define VR_h_ddot 49
+#define VR_h_dddot 50
+#define VR_Mach 51
+#define VR_qbar 52
+#define VR_lift 53
+#define VR_drag 54
+#define VR_thrust 55
+#define VR_delta_e_actual 56
+#define VR_beta_c_actual 57
+#define VR_V_measured 58
+#define VR_h_measured 59
+#define VR_der_V 60
+#define VR_der_gamma 61
+#define VR_der_h 62
+#define VR_der_alpha 63
+#define VR_der_q 64
+#define VR_der_beta 65
+#define VR_der_beta_dot 66
 
 #define PLANT_FIRST_OUTPUT VR_V
 #define PLANT_OUTPUTS 21
@@ -107,6 +109,8 @@ static const char *const PLANT_NAMES[PLANT_VARIABLES] = {
     "alpha_limit",
     "elevator_limit",
     "elevator_rate_limit",
+    "elevator_fault_time",
+    "elevator_fault_factor",
     "throttle_min",
     "throttle_max",
     "V_noise",
@@ -149,6 +153,8 @@ static const char *const PLANT_NAMES[PLANT_VARIABLES] = {
     "der(beta_dot)",
 };
 static const model_causality PLANT_CAUSALITY[PLANT_VARIABLES] = {
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
     MODEL_PARAMETER,
     MODEL_PARAMETER,
     MODEL_PARAMETER,
@@ -246,6 +252,8 @@ static const model_type PLANT_TYPES[PLANT_VARIABLES] = {
     MODEL_REAL,
     MODEL_REAL,
     MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
     MODEL_INTEGER,
     MODEL_REAL,
     MODEL_REAL,
@@ -310,6 +318,8 @@ static const double PLANT_START[PLANT_VARIABLES] = {
     0.17453292519943295,
     0.3490658503988659,
     1.7453292519943295,
+    0.0,
+    1.0,
     0.0,
     1.0,
     0.0,
@@ -383,12 +393,14 @@ static void plant_configuration_from(const double *values, plant_configuration *
     c->alpha_limit = values[22];  /* alpha_limit */
     c->actuators.elevator_limit = values[23];  /* elevator_limit */
     c->actuators.elevator_rate_limit = values[24];  /* elevator_rate_limit */
-    c->actuators.throttle_min = values[25];  /* throttle_min */
-    c->actuators.throttle_max = values[26];  /* throttle_max */
-    c->sensors.V_noise = values[27];  /* V_noise */
-    c->sensors.h_noise = values[28];  /* h_noise */
-    c->sensors.seed = values[29];  /* noise_seed */
-    c->max_substep = values[30];  /* max_substep */
+    c->fault.time = values[25];  /* elevator_fault_time */
+    c->fault.factor = values[26];  /* elevator_fault_factor */
+    c->actuators.throttle_min = values[27];  /* throttle_min */
+    c->actuators.throttle_max = values[28];  /* throttle_max */
+    c->sensors.V_noise = values[29];  /* V_noise */
+    c->sensors.h_noise = values[30];  /* h_noise */
+    c->sensors.seed = values[31];  /* noise_seed */
+    c->max_substep = values[32];  /* max_substep */
 }
 
 

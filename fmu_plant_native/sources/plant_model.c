@@ -240,7 +240,23 @@ int plant_check_envelope(const plant_simulation *sim, const double x[7], char re
     return 0;
 }
 
-int plant_start(const plant_configuration *c, plant_trim_point *point, plant_simulation *sim,
+/* ElevatorFault.check */
+static int check_fault(const plant_fault *f, char *reason) {
+    char text[32];
+    if (!(isfinite(f->time) && f->time >= 0.0)) {
+        model_repr(f->time, text);
+        snprintf(reason, PLANT_REASON, "elevator_fault_time = %s s must be finite and >= 0", text);
+        return -1;
+    }
+    if (!(isfinite(f->factor) && f->factor >= 0.0 && f->factor <= 1.0)) {
+        model_repr(f->factor, text);
+        snprintf(reason, PLANT_REASON, "elevator_fault_factor = %s must be finite and in [0, 1]", text);
+        return -1;
+    }
+    return 0;
+}
+
+int plant_start(const plant_configuration *c, double time, plant_trim_point *point, plant_simulation *sim,
                 char reason[PLANT_REASON]) {
     static const char *const numerics[2] = {"alpha_limit", "max_substep"};
     double numeric[2];
@@ -277,7 +293,14 @@ int plant_start(const plant_configuration *c, plant_trim_point *point, plant_sim
             return -1;
         }
     }
+    if (check_fault(&c->fault, reason)) return -1;
+    if (!isfinite(time)) {
+        model_repr(time, t);
+        snprintf(reason, PLANT_REASON, "start time = %s s is not finite", t);
+        return -1;
+    }
     sim->config = *c;
+    sim->time = time;
     for (k = 0; k < 7; k++) sim->state[k] = point->state[k] + c->initial_offset[k];
     if (plant_check_envelope(sim, sim->state, reason)) {  /* the reason, prefixed in place */
         static const char prefix[] = "initial state: ";
@@ -298,10 +321,9 @@ void plant_rates(const plant_simulation *sim, const double x[7], double throttle
     equations(sim)->rates(x, u, &sim->config.vehicle, out);
 }
 
-/* fmu_plant.simulation.rk4_step, in the same order of operations */
-static void rk4_step(const plant_simulation *sim, double x[7], const double u[2], double dt) {
+/* fmu_plant.simulation.rk4_step, in the same order of operations, for vehicle p */
+static void rk4_step(const plant_simulation *sim, const plant_vehicle *p, double x[7], const double u[2], double dt) {
     void (*rates)(const double *, const double *, const plant_vehicle *, double *) = equations(sim)->rates;
-    const plant_vehicle *p = &sim->config.vehicle;
     double k1[7], k2[7], k3[7], k4[7], stage[7], half = 0.5 * dt, sixth = dt / 6.0;
     int i;
     rates(x, u, p, k1);
@@ -315,8 +337,12 @@ static void rk4_step(const plant_simulation *sim, double x[7], const double u[2]
 }
 
 int plant_step(plant_simulation *sim, double beta_c, double delta_e, double dt, char reason[PLANT_REASON]) {
-    double x[7], u[2], h, elevator = sim->elevator;
+    double x[7], u[2], h, elevator = sim->elevator, start = sim->time, end = sim->time + dt, fault_time,
+           lengths[2];
+    const plant_vehicle *vehicles[2];
+    plant_vehicle faulty = sim->config.vehicle;  /* ElevatorFault.faulty */
     long substeps, k;
+    int parts, part;
     char text[32];
     if (!(isfinite(dt) && dt > 0)) {
         model_repr(dt, text);
@@ -331,22 +357,40 @@ int plant_step(plant_simulation *sim, double beta_c, double delta_e, double dt, 
                  limit);
         return -1;
     }
-    /* equal substeps no longer than max_substep; the 1e-9 keeps dt = n max_substep from rounding up to n + 1;
-       a step far below max_substep is one substep (as in Python) */
-    substeps = (long)ceil(dt / sim->config.max_substep - 1e-9);
-    if (substeps < 1) substeps = 1;
-    h = dt / substeps;
+    /* PlantSimulation.step: a factor of 1 is no fault and never cuts a step; a fault starting within the step is
+       a substep boundary, the nominal vehicle before it and the faulty one from it on */
+    faulty.elevator_effectiveness = sim->config.vehicle.elevator_effectiveness * sim->config.fault.factor;
+    fault_time = sim->config.fault.factor != 1.0 ? sim->config.fault.time : INFINITY;
+    if (start < fault_time && fault_time < end) {
+        parts = 2;
+        lengths[0] = fault_time - start;
+        vehicles[0] = &sim->config.vehicle;
+        lengths[1] = end - fault_time;
+        vehicles[1] = &faulty;
+    } else {
+        parts = 1;
+        lengths[0] = dt;
+        vehicles[0] = start < fault_time ? &sim->config.vehicle : &faulty;
+    }
     memcpy(x, sim->state, sizeof x);
     u[0] = plant_applied_throttle(&sim->config.actuators, beta_c);
-    for (k = 0; k < substeps; k++) {
-        elevator = moved_elevator(&sim->config.actuators, elevator, delta_e, h);
-        u[1] = elevator;
-        rk4_step(sim, x, u, h);
+    for (part = 0; part < parts; part++) {
+        /* equal substeps no longer than max_substep; the 1e-9 keeps length = n max_substep from rounding up to
+           n + 1; a part far below max_substep is one substep (as in Python) */
+        substeps = (long)ceil(lengths[part] / sim->config.max_substep - 1e-9);
+        if (substeps < 1) substeps = 1;
+        h = lengths[part] / substeps;
+        for (k = 0; k < substeps; k++) {
+            elevator = moved_elevator(&sim->config.actuators, elevator, delta_e, h);
+            u[1] = elevator;
+            rk4_step(sim, vehicles[part], x, u, h);
+        }
     }
     if (plant_check_envelope(sim, x, reason)) return -1;
     memcpy(sim->state, x, sizeof x);
     sim->elevator = elevator;
     sim->throttle = u[0];
+    sim->time = end;
     return 0;
 }
 

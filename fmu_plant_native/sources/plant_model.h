@@ -21,6 +21,12 @@ typedef struct {
     double V_noise, h_noise, seed;
 } plant_sensors;
 
+/* fmu_plant.fault.ElevatorFault */
+typedef struct {
+    double time;    /* [s] from when c_e is factor times the vehicle's */
+    double factor;  /* [-] 1: no fault */
+} plant_fault;
+
 /* fmu_plant.configuration.PlantConfiguration; the field names are the Python record's paths */
 typedef struct {
     plant_vehicle vehicle;
@@ -30,6 +36,7 @@ typedef struct {
     double alpha_limit, max_substep;
     plant_actuators actuators;
     plant_sensors sensors;
+    plant_fault fault;
 } plant_configuration;
 
 /* fmu_plant.trim.TrimPoint without the residual */
@@ -44,6 +51,7 @@ typedef struct {
     double state[7];
     double elevator;   /* the applied deflection [rad] */
     double throttle;   /* the applied throttle command [-] */
+    double time;       /* [s]: the start time plus the steps taken (a running sum, as in Python) */
 } plant_simulation;
 
 /* room for any reason the core gives */
@@ -51,8 +59,9 @@ typedef struct {
 /* most substeps one communication step may take (as fmu_plant.simulation.MAX_SUBSTEPS): a longer step is refused */
 #define PLANT_MAX_SUBSTEPS 1e9
 
-/* The trim and the simulation at trim + offset (PlantConfiguration.start); 0, or -1 with the reason. */
-int plant_start(const plant_configuration *config, plant_trim_point *point, plant_simulation *sim,
+/* The trim and the simulation at trim + offset from time [s] on (PlantConfiguration.start); 0, or -1 with the
+ * reason. */
+int plant_start(const plant_configuration *config, double time, plant_trim_point *point, plant_simulation *sim,
                 char reason[PLANT_REASON]);
 
 /* One communication step of dt [s], inputs held (PlantSimulation.step, the inputs already finite):
