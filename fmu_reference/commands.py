@@ -7,7 +7,10 @@
   and the prefilter's derivatives are evaluated in closed form, so the
   derivatives are exact derivatives of each other at every t (no
   integration, no state), up to order n; order n must be at least the
-  relative degree it feeds (the controller reads y_d^(r)).
+  relative degree it feeds (the controller reads y_d^(r)). The velocity
+  command is one; the altitude command's climb or descent is another.
+* :class:`CommandSum`: commands of the same order added, e.g. the altitude
+  command: the sinusoid plus the prefiltered altitude step.
 
 ``derivatives(t)`` returns (y_d, y_d', ..., y_d^(order)) as a tuple of floats.
 """
@@ -84,6 +87,23 @@ class PrefilteredStep:
 
 
 @dataclass(frozen=True)
+class CommandSum:
+    terms: tuple        #: commands of the same order, added in this order (each brings its own offset)
+
+    def derivatives(self, t):
+        values = list(self.terms[0].derivatives(t))
+        for term in self.terms[1:]:
+            for k, value in enumerate(term.derivatives(t)):
+                values[k] += value
+        return tuple(values)
+
+
+#: the highest derivative each command has: the relative degrees of V (3) and h (4), what the controller reads
+VELOCITY_ORDER = 3
+ALTITUDE_ORDER = 4
+
+
+@dataclass(frozen=True)
 class ReferenceParameters:
     """The two commands of the reference generator; defaults: the seed's section 5 at Mach 15, 110,000 ft.
 
@@ -93,21 +113,40 @@ class ReferenceParameters:
     V_0: float = 15_060.285                     #: velocity before the step [ft/s]
     velocity_step: float = 50.0                 #: [ft/s]
     velocity_step_time: float = 0.0             #: [s]
-    prefilter_bandwidth: float = 1.0            #: omega of omega^n / (s + omega)^n [rad/s]
+    prefilter_bandwidth: float = 1.0            #: omega of the velocity step's omega^n / (s + omega)^n [rad/s]
     prefilter_order: int = 4                    #: n; V has relative degree 3, so V_d''' must exist: n >= 3
     h_0: float = 110_000.0                      #: altitude the sinusoid is centred on [ft]
     altitude_amplitude: float = 100.0           #: [ft]
     altitude_frequency: float = 0.1 * math.pi   #: [rad/s]
+    altitude_step: float = 0.0                  #: a climb (> 0) or a descent (< 0); 0: none [ft]
+    altitude_step_time: float = 0.0             #: [s]
+    # The altitude step has a prefilter of its own: the velocity step's (1 rad/s, order 4) would ask 8.1 g of a
+    # 2,000 ft climb, and h_d'''' would jump. 0.25 rad/s asks of a 2,000 ft climb at most 97.7 ft/s (0.37 deg of
+    # flight path at Mach 15) and 11.3 ft/s2 (0.35 g), about what the paper's sinusoid asks (31.4 ft/s, 9.9 ft/s2);
+    # 99 % of the climb is flown 46.4 s after the step.
+    altitude_prefilter_bandwidth: float = 0.25  #: omega of the altitude step's omega^n / (s + omega)^n [rad/s]
+    altitude_prefilter_order: int = 5           #: n; h has relative degree 4: n >= 4, n >= 5 keeps h_d'''' continuous
 
     def commands(self):
         """(velocity command up to V_d''', altitude command up to h_d''''); raises ValueError if invalid."""
         for name in ("V_0", "velocity_step", "velocity_step_time", "prefilter_bandwidth", "h_0",
-                     "altitude_amplitude", "altitude_frequency"):
+                     "altitude_amplitude", "altitude_frequency", "altitude_step", "altitude_step_time",
+                     "altitude_prefilter_bandwidth"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} = {getattr(self, name)!r} is not finite")
-        if not self.prefilter_bandwidth > 0:
-            raise ValueError(f"prefilter_bandwidth = {self.prefilter_bandwidth!r} must be > 0")
+        for bandwidth, order, needed in (("prefilter_bandwidth", "prefilter_order", VELOCITY_ORDER),
+                                         ("altitude_prefilter_bandwidth", "altitude_prefilter_order", ALTITUDE_ORDER)):
+            if not getattr(self, bandwidth) > 0:
+                raise ValueError(f"{bandwidth} = {getattr(self, bandwidth)!r} must be > 0")
+            if not int(getattr(self, order)) >= needed:  # a step's derivatives beyond its filter's order do not exist
+                raise ValueError(f"{order} = {int(getattr(self, order))} must be >= {needed} (the command's "
+                                 f"derivatives up to order {needed})")
         velocity = PrefilteredStep(self.V_0, self.velocity_step, self.velocity_step_time, self.prefilter_bandwidth,
-                                   int(self.prefilter_order), order=3)
-        altitude = SinusoidCommand(self.h_0, self.altitude_amplitude, self.altitude_frequency, order=4)
+                                   int(self.prefilter_order), order=VELOCITY_ORDER)
+        # the step adds to the sinusoid's h_0 + A sin(omega t): an offset of 0
+        altitude = CommandSum((SinusoidCommand(self.h_0, self.altitude_amplitude, self.altitude_frequency,
+                                               order=ALTITUDE_ORDER),
+                               PrefilteredStep(0.0, self.altitude_step, self.altitude_step_time,
+                                               self.altitude_prefilter_bandwidth, int(self.altitude_prefilter_order),
+                                               order=ALTITUDE_ORDER)))
         return velocity, altitude

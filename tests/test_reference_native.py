@@ -26,9 +26,14 @@ OUTPUT_NAMES = [v.name for v in OUTPUTS]
 #: repeats the Python core's operations in the same order with the same libm, so the outputs are equal to the bit
 #: (measured: 0.0 for every output, both parameter sets); the bound is the issue's
 AGREEMENT = 1e-12
-#: a second parameter set: a later, falling velocity step through a prefilter of order 7, another sinusoid
+#: a second parameter set: a later, falling velocity step through a prefilter of order 7, another sinusoid, a
+#: 1,500 ft descent at 2.45 s through an altitude prefilter of 0.6 rad/s and order 4 (h_d'''' jumps there)
 OTHER = {"V_0": 12_000.0, "velocity_step": -80.0, "velocity_step_time": 2.5, "prefilter_bandwidth": 1.7,
-         "prefilter_order": 7, "h_0": 90_000.0, "altitude_amplitude": 250.0, "altitude_frequency": 0.37}
+         "prefilter_order": 7, "h_0": 90_000.0, "altitude_amplitude": 250.0, "altitude_frequency": 0.37,
+         "altitude_step": -1_500.0, "altitude_step_time": 2.45, "altitude_prefilter_bandwidth": 0.6,
+         "altitude_prefilter_order": 4}
+#: the climb docs/fmus/reference.md describes: 2,000 ft at 5 s through the default altitude prefilter, no sinusoid
+CLIMB = {"altitude_step": 2_000.0, "altitude_step_time": 5.0, "altitude_amplitude": 0.0}
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +74,7 @@ def _worst(native, python):
             for name in OUTPUT_NAMES}
 
 
-@pytest.mark.parametrize("parameters", [{}, OTHER], ids=["paper", "other"])
+@pytest.mark.parametrize("parameters", [{}, OTHER, CLIMB], ids=["paper", "other", "climb"])
 def test_every_output_matches_the_pythonfmu_generator_over_60_s(native_fmu, python_fmu, parameters):
     runs = [simulate_fmu(str(fmu), start_values=parameters, stop_time=60.0, step_size=1e-3, output_interval=1e-3,
                          output=OUTPUT_NAMES) for fmu in (native_fmu, python_fmu)]
@@ -77,8 +82,11 @@ def test_every_output_matches_the_pythonfmu_generator_over_60_s(native_fmu, pyth
     assert len(native) == 60_001 and np.array_equal(native["time"], python["time"])
     worst = _worst(native, python)
     assert max(worst.values()) <= AGREEMENT, worst
-    # not a constant: the step and the sinusoid both happen within the run
+    # not a constant: the step and the sinusoid (or the climb) both happen within the run
     assert np.ptp(native["V_d"]) > 40.0 and np.ptp(native["h_d"]) > 190.0
+    if parameters is CLIMB:  # equal to the bit, the climb flown: 1,995.7 ft of 2,000 at 60 s, 55 s after its start
+        assert all(np.array_equal(native[name], python[name]) for name in OUTPUT_NAMES)
+        assert native["h_d"][-1] - 110_000.0 == pytest.approx(1_995.7, abs=0.05)
 
 
 def _step_both(fmus, times):
@@ -113,7 +121,7 @@ def test_off_the_fixed_grid_and_from_a_start_time_the_times_are_the_pythonfmu_ge
 def test_a_state_round_trip_through_bytes_steps_on_bit_for_bit(native_fmu):
     with Slave(native_fmu, parameters=OTHER) as fmu:
         fmu.initialize()
-        for k in range(2_400):  # to 2.4 s, before the step at 2.5 s
+        for k in range(2_400):  # to 2.4 s, before the descent at 2.45 s and the velocity step at 2.5 s
             fmu.fmu.doStep(k * 1e-3, 1e-3)
         saved = fmu.fmu.getFMUstate()
         serialized = bytes(fmu.fmu.serializeFMUstate(saved))
@@ -164,7 +172,9 @@ def test_the_dll_under_wine_gives_the_linux_builds_results(native_fmu, tmp_path)
 
 
 #: parameters initialization refuses
-INVALID = [{"prefilter_bandwidth": 0.0}, {"prefilter_order": 2}, {"V_0": math.nan}, {"altitude_frequency": -math.inf}]
+INVALID = [{"prefilter_bandwidth": 0.0}, {"prefilter_order": 2}, {"V_0": math.nan}, {"altitude_frequency": -math.inf},
+           {"altitude_step": math.nan}, {"altitude_step_time": math.inf}, {"altitude_prefilter_bandwidth": -0.25},
+           {"altitude_prefilter_order": 3}]
 #: the ERROR lines an FMU logs when initialization refuses each parameter set of INVALID, as JSON on stdout; run in
 #: a process of its own for the pythonfmu FMU: a refused pythonfmu initialization (pythonfmu's "Fatal py exception"
 #: path) leaves the interpreter's heap damaged, and a later garbage collection of the test process crashes on it
@@ -196,6 +206,11 @@ def test_invalid_parameters_are_refused_with_the_python_generators_message(nativ
     python = _error_lines(python_fmu)
     assert [len(lines) for lines in python] == [1] * len(INVALID)
     assert all(line.startswith("invalid parameters: ") for (line,) in python)
+    assert [line for (line,) in python[4:]] == [
+        "invalid parameters: altitude_step = nan is not finite",
+        "invalid parameters: altitude_step_time = inf is not finite",
+        "invalid parameters: altitude_prefilter_bandwidth = -0.25 must be > 0",
+        "invalid parameters: altitude_prefilter_order = 3 must be >= 4 (the command's derivatives up to order 4)"]
     assert _error_lines(native_fmu) == [[f"fmi2EnterInitializationMode: {line}"] for (line,) in python]
 
 

@@ -74,7 +74,9 @@ def _reference_expected():
     expected = {"V_0": VELOCITY, "velocity_step": VELOCITY, "velocity_step_time": TIME,
                 # omega^n / (s + omega)^n: omega has the dimension of s, 1/time (an angular frequency)
                 "prefilter_bandwidth": per_time(ANGLE), "prefilter_order": ONE, "h_0": LENGTH,
-                "altitude_amplitude": LENGTH, "altitude_frequency": per_time(ANGLE)}
+                "altitude_amplitude": LENGTH, "altitude_frequency": per_time(ANGLE), "altitude_step": LENGTH,
+                "altitude_step_time": TIME, "altitude_prefilter_bandwidth": per_time(ANGLE),
+                "altitude_prefilter_order": ONE}
     for k, name in enumerate(("V_d", "V_d_dot", "V_d_ddot", "V_d_dddot")):
         expected[name] = per_time(VELOCITY, k)
     for k, name in enumerate(("h_d", "h_d_dot", "h_d_ddot", "h_d_dddot", "h_d_ddddot")):

@@ -56,44 +56,57 @@ static void prefiltered_step(double offset, double amplitude, double step_time, 
 }
 
 /* ReferenceParameters.commands() */
-int reference_commands(const reference_parameters *p, reference_step *velocity, reference_sinusoid *altitude,
+int reference_commands(const reference_parameters *p, reference_step *velocity, reference_altitude *altitude,
                        char reason[REFERENCE_REASON]) {
     const char *names[] = {"V_0", "velocity_step", "velocity_step_time", "prefilter_bandwidth", "h_0",
-                           "altitude_amplitude", "altitude_frequency"};
+                           "altitude_amplitude", "altitude_frequency", "altitude_step", "altitude_step_time",
+                           "altitude_prefilter_bandwidth"};
     const double values[] = {p->V_0, p->velocity_step, p->velocity_step_time, p->prefilter_bandwidth, p->h_0,
-                             p->altitude_amplitude, p->altitude_frequency};
+                             p->altitude_amplitude, p->altitude_frequency, p->altitude_step, p->altitude_step_time,
+                             p->altitude_prefilter_bandwidth};
+    /* each step's prefilter: its bandwidth, its order, the derivatives its command needs (the Python loop's) */
+    const char *bandwidth_names[] = {"prefilter_bandwidth", "altitude_prefilter_bandwidth"};
+    const char *order_names[] = {"prefilter_order", "altitude_prefilter_order"};
+    const double bandwidths[] = {p->prefilter_bandwidth, p->altitude_prefilter_bandwidth};
+    const int orders[] = {(int)p->prefilter_order, (int)p->altitude_prefilter_order};
+    const int needed[] = {REFERENCE_VELOCITY_ORDER, REFERENCE_ALTITUDE_ORDER};
     char text[32];
-    int k, n = (int)p->prefilter_order;
-    for (k = 0; k < 7; k++) {
+    int k;
+    for (k = 0; k < (int)(sizeof values / sizeof values[0]); k++) {
         if (!isfinite(values[k])) {
             model_repr(values[k], text);
             snprintf(reason, REFERENCE_REASON, "%s = %s is not finite", names[k], text);
             return -1;
         }
     }
-    if (!(p->prefilter_bandwidth > 0)) {
-        model_repr(p->prefilter_bandwidth, text);
-        snprintf(reason, REFERENCE_REASON, "prefilter_bandwidth = %s must be > 0", text);
-        return -1;
+    for (k = 0; k < 2; k++) {
+        if (!(bandwidths[k] > 0)) {
+            model_repr(bandwidths[k], text);
+            snprintf(reason, REFERENCE_REASON, "%s = %s must be > 0", bandwidth_names[k], text);
+            return -1;
+        }
+        if (!(orders[k] >= needed[k])) {
+            snprintf(reason, REFERENCE_REASON, "%s = %d must be >= %d (the command's derivatives up to order %d)",
+                     order_names[k], orders[k], needed[k], needed[k]);
+            return -1;
+        }
+        if (orders[k] > REFERENCE_MAX_FILTER_ORDER) {  /* the one refusal the Python core does not have */
+            snprintf(reason, REFERENCE_REASON, "%s = %d: the native reference generator takes at most %d",
+                     order_names[k], orders[k], REFERENCE_MAX_FILTER_ORDER);
+            return -1;
+        }
     }
-    if (!(1 <= REFERENCE_VELOCITY_ORDER && REFERENCE_VELOCITY_ORDER <= n)) {
-        snprintf(reason, REFERENCE_REASON, "order = %d must be between 1 and the filter order %d",
-                 REFERENCE_VELOCITY_ORDER, n);
-        return -1;
-    }
-    if (n > REFERENCE_MAX_FILTER_ORDER) {  /* the one refusal the Python core does not have */
-        snprintf(reason, REFERENCE_REASON, "prefilter_order = %d: the native reference generator takes at most %d",
-                 n, REFERENCE_MAX_FILTER_ORDER);
-        return -1;
-    }
-    prefiltered_step(p->V_0, p->velocity_step, p->velocity_step_time, p->prefilter_bandwidth, n,
+    prefiltered_step(p->V_0, p->velocity_step, p->velocity_step_time, p->prefilter_bandwidth, orders[0],
                      REFERENCE_VELOCITY_ORDER, velocity);
-    sinusoid(p->h_0, p->altitude_amplitude, p->altitude_frequency, REFERENCE_ALTITUDE_ORDER, altitude);
+    sinusoid(p->h_0, p->altitude_amplitude, p->altitude_frequency, REFERENCE_ALTITUDE_ORDER, &altitude->sinusoid);
+    /* the step adds to the sinusoid's h_0 + A sin(w t): an offset of 0 */
+    prefiltered_step(0.0, p->altitude_step, p->altitude_step_time, p->altitude_prefilter_bandwidth, orders[1],
+                     REFERENCE_ALTITUDE_ORDER, &altitude->step);
     return 0;
 }
 
 /* SinusoidCommand.derivatives */
-void reference_sinusoid_derivatives(const reference_sinusoid *s, double t, double *values) {
+static void sinusoid_derivatives(const reference_sinusoid *s, double t, double *values) {
     double phase = s->frequency * t, sin_cos[2];
     int k;
     sin_cos[0] = sin(phase);
@@ -114,4 +127,13 @@ void reference_step_derivatives(const reference_step *s, double t, double *value
     decay = exp(-s->bandwidth * tau);
     values[0] = s->offset + s->amplitude * (1.0 - decay * horner(s->series, s->filter_order, s->bandwidth * tau));
     for (j = 1; j <= s->order; j++) values[j] = decay * horner(s->polynomials[j - 1], s->filter_order, tau);
+}
+
+/* CommandSum.derivatives: the sinusoid's, then the step's added */
+void reference_altitude_derivatives(const reference_altitude *a, double t, double *values) {
+    double step[REFERENCE_ALTITUDE_ORDER + 1];
+    int k;
+    sinusoid_derivatives(&a->sinusoid, t, values);
+    reference_step_derivatives(&a->step, t, step);
+    for (k = 0; k <= a->step.order; k++) values[k] += step[k];
 }

@@ -18,7 +18,7 @@ struct model_data {
     double values[REFERENCE_VARIABLES];  /* parameters, by value reference */
     int built;                           /* the commands are those of the present parameters */
     reference_step velocity;
-    reference_sinusoid altitude;
+    reference_altitude altitude;          /* the sinusoid plus the altitude step */
     model_clock clock;
 };
 
@@ -83,7 +83,7 @@ int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_
         reference_step_derivatives(&m->velocity, m->clock.time, velocity);
         *value = velocity[k];
     } else {
-        reference_sinusoid_derivatives(&m->altitude, m->clock.time, altitude);
+        reference_altitude_derivatives(&m->altitude, m->clock.time, altitude);
         *value = altitude[k - REFERENCE_VELOCITY_ORDER - 1];
     }
     return 0;

@@ -7,8 +7,8 @@
 #include "reference_core.h"
 
 #define REFERENCE_MODEL_IDENTIFIER "ReferenceGeneratorNative"
-#define REFERENCE_GUID "{3cdfb7f4-0dd6-5676-ad85-fe1049d46d74}"
-#define REFERENCE_VARIABLES 17
+#define REFERENCE_GUID "{5932fca3-ba3c-5f12-9224-e105084f2dee}"
+#define REFERENCE_VARIABLES 21
 
 /* value references: the table's order */
 #define VR_V_0 0
@@ -19,15 +19,19 @@
 #define VR_h_0 5
 #define VR_altitude_amplitude 6
 #define VR_altitude_frequency 7
-#define VR_V_d 8
-#define VR_V_d_dot 9
-#define VR_V_d_ddot 10
-#define VR_V_d_dddot 11
-#define VR_h_d 12
-#define VR_h_d_dot 13
-#define VR_h_d_ddot 14
-#define VR_h_d_dddot 15
-#define VR_h_d_ddddot 16
+#define VR_altitude_step 8
+#define VR_altitude_step_time 9
+#define VR_altitude_prefilter_bandwidth 10
+#define VR_altitude_prefilter_order 11
+#define VR_V_d 12
+#define VR_V_d_dot 13
+#define VR_V_d_ddot 14
+#define VR_V_d_dddot 15
+#define VR_h_d 16
+#define VR_h_d_dot 17
+#define VR_h_d_ddot 18
+#define VR_h_d_dddot 19
+#define VR_h_d_ddddot 20
 
 #define REFERENCE_FIRST_OUTPUT VR_V_d
 #define REFERENCE_OUTPUTS 9
@@ -41,6 +45,10 @@ static const char *const REFERENCE_NAMES[REFERENCE_VARIABLES] = {
     "h_0",
     "altitude_amplitude",
     "altitude_frequency",
+    "altitude_step",
+    "altitude_step_time",
+    "altitude_prefilter_bandwidth",
+    "altitude_prefilter_order",
     "V_d",
     "V_d_dot",
     "V_d_ddot",
@@ -52,6 +60,10 @@ static const char *const REFERENCE_NAMES[REFERENCE_VARIABLES] = {
     "h_d_ddddot",
 };
 static const model_causality REFERENCE_CAUSALITY[REFERENCE_VARIABLES] = {
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
     MODEL_PARAMETER,
     MODEL_PARAMETER,
     MODEL_PARAMETER,
@@ -83,6 +95,10 @@ static const model_type REFERENCE_TYPES[REFERENCE_VARIABLES] = {
     MODEL_REAL,
     MODEL_REAL,
     MODEL_REAL,
+    MODEL_INTEGER,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
     MODEL_REAL,
     MODEL_REAL,
     MODEL_REAL,
@@ -100,6 +116,10 @@ static const double REFERENCE_START[REFERENCE_VARIABLES] = {
     110000.0,
     100.0,
     0.3141592653589793,
+    0.0,
+    0.0,
+    0.25,
+    5.0,
     NAN,
     NAN,
     NAN,
@@ -121,6 +141,10 @@ static void reference_parameters_from(const double *values, reference_parameters
     p->h_0 = values[5];
     p->altitude_amplitude = values[6];
     p->altitude_frequency = values[7];
+    p->altitude_step = values[8];
+    p->altitude_step_time = values[9];
+    p->altitude_prefilter_bandwidth = values[10];
+    p->altitude_prefilter_order = values[11];
 }
 
 #endif
