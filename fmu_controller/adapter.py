@@ -10,8 +10,14 @@ is two lines: load the description shipped beside it, make the class.
 
 Timing: the outputs are computed from the inputs whenever those change (the
 commands depend on the inputs within a step, and the model structure says
-so), so after initialization they already hold u(t0). ``doStep`` integrates the
-adaptive weights over the step with the inputs held. A NaN or infinite input
+so), so after initialization they already hold u(t0). ``doStep`` commits the
+command of the inputs it holds and integrates the adaptive weights over the
+step with those inputs held; the outputs then stay that command (a sampled
+controller's hold) until an input is set. So whatever the host's order, the
+plant receives the one sequence of committed commands the rate limit counts
+from: a Gauss-Seidel host the command of the new inputs, a Jacobi host, which
+reads the outputs before it sets the inputs, the command of the step before
+(docs/derivation.md, section 10). A NaN or infinite input
 keeps the last valid outputs, is logged, and makes the next ``doStep`` return
 fmi2Discard; invalid design constants fail initialization (fmi2Fatal under
 pythonfmu) with the reason logged.
@@ -37,9 +43,11 @@ def _picker(positions):
 
 
 def _beyond_max_step(what, step, parameters):
-    return (f"{what} = {step!r} s exceeds max_step = {parameters.max_step!r} s, the largest the design is verified for "
-            f"(beyond it the boundary layer Phi = {parameters.Phi!r} may let the commands chatter, the more so with a "
-            f"step of delay: raise Phi, README 'The controller where it is dropped')")
+    widened = parameters.Phi * (step / parameters.max_step)  # as the core's _fit_boundary_layer widens it
+    return (f"{what} = {step!r} s exceeds max_step = {parameters.max_step!r} s, the largest step the design's "
+            f"Phi = {parameters.Phi!r} holds for: the boundary layer is widened to Phi = {widened!r} (Phi times the "
+            f"step over max_step, which keeps it stable), the steady tracking errors with it; for the design's "
+            f"accuracy at this step set Phi and max_step (docs: the controller, 'The controller where it is dropped')")
 
 
 class ControllerSlave(TableSlave):
@@ -61,6 +69,7 @@ class ControllerSlave(TableSlave):
         self._started = False       # whether the networks' operating point is taken (start_at)
         self._terms = None          # what the current inputs determine (surfaces, Gaussians), or None
         self._signals = None        # the evaluation at the current inputs and weights, or None
+        self._held = False          # the outputs hold the command the last step committed (inputs unchanged)
         self._input_error = None    # why the current inputs cannot be evaluated
 
     def parameters_changed(self):
@@ -68,6 +77,7 @@ class ControllerSlave(TableSlave):
 
     def inputs_changed(self):
         self._terms = self._signals = None
+        self._held = False
 
     def initialize(self):
         if self._core is not None:
@@ -91,10 +101,11 @@ class ControllerSlave(TableSlave):
     def refresh(self):
         """Outputs from the current inputs; on invalid inputs keep the last valid outputs and remember why.
 
-        After a step at unchanged inputs (a Jacobi master reads the outputs before it sets the next
-        inputs) only the weights changed: the surfaces and Gaussians of the same inputs are reused.
+        After a step the outputs hold the committed command until an input is set. A step at unchanged
+        inputs (a host that sets none between steps) evaluates them again with the new weights: only
+        those changed, the surfaces and Gaussians of the same inputs are reused.
         """
-        if self._signals is not None:
+        if self._signals is not None or self._held:
             return
         self.initialize()
         if self._terms is None:
@@ -118,6 +129,7 @@ class ControllerSlave(TableSlave):
                            float(s.sign), s.rho, s.u_bar, float(s.limited))
 
     def step(self, current_time, step_size):
+        self._held = False
         self.refresh()
         if self._input_error is not None:
             self.report(f"step at t = {current_time!r} s refused: {self._input_error}")
@@ -126,22 +138,29 @@ class ControllerSlave(TableSlave):
             self.warn(_beyond_max_step("the host's communication step", step_size, self._core.params))
         self._core.advance(self._signals, step_size)
         self._started = True  # the operating point of the first step stays
-        self._signals = None  # the new weights change the outputs at the same inputs (their terms stay)
+        self._signals = None  # the new weights change the law at the same inputs (their terms stay) ...
+        self._held = True     # ... but the outputs hold the committed command until the inputs change
         return True
 
     def core_state(self):
-        # weights, hysteresis memory and the networks' centre as fresh JSON-ready objects
-        return None if self._core is None else {"core": self._core.get_state(), "started": self._started}
+        # weights, hysteresis memory, the networks' centre and the held outputs as fresh JSON-ready objects
+        if self._core is None:
+            return None
+        return {"core": self._core.get_state(), "started": self._started,
+                "held": list(self.outputs) if self._held else None}
 
     def set_core_state(self, state):
         self._core = None
         self._terms = self._signals = None
         self._input_error = None
-        self._started = False
+        self._started = self._held = False
         if state is not None:
             self.initialize()
             self._core.set_state(state["core"])
             self._started = state["started"]
+            if state["held"] is not None:
+                self.outputs[:] = state["held"]
+                self._held = True
 
 
 def controller_slave(description):

@@ -89,6 +89,7 @@ class AdaptiveSlidingController:
         self._integrating = any(p.k_I)
         self.previous_command = None  #: the last command (or the actuators' positions at the start), or None
         self.last_step = p.first_step  #: the communication step the rate limits assume [s]
+        self._fit_boundary_layer()
         self._channels = tuple(zip(range(p.outputs), p.relative_degrees, p.bandwidths))
         T, m = p.command_transform, p.outputs
         #: the command transform's rows (u = T w), or () for none: the law's w is then the command itself
@@ -98,6 +99,14 @@ class AdaptiveSlidingController:
         extra = p.differentiator_extra_order
         self.differentiators = tuple(Differentiator(r - 1 + extra, L) if r - 1 + extra > 0 else None
                                      for r, L in zip(p.relative_degrees, p.lipschitz)) if p.measurement else ()
+
+    def _fit_boundary_layer(self):
+        """Phi in use: the design's Phi up to max_step, beyond it Phi last_step / max_step, so that the step
+        over the layer's width, which the boundary layer's discrete recursion is stable by, stays what the
+        design verified (docs/derivation.md, section 14): a host stepping beyond max_step widens the layer
+        (and the steady errors with it) instead of letting the commands chatter."""
+        p = self.params
+        self.Phi = p.Phi * max(1.0, self.last_step / p.max_step)  #: the boundary layer and dead zone in use
 
     def _centre(self, centre):
         p = self.params
@@ -195,7 +204,7 @@ class AdaptiveSlidingController:
         sign = self.hysteresis.peek(mu_a)
         u_bar, mu_c = self._effort(terms, f_a, mu_a, sign)
         rho = rho_switch(mu_a, p.b, p.delta_mu, p.Delta)
-        u_law = control(u_bar, terms.S, p.Phi, terms.S_norm)
+        u_law = control(u_bar, terms.S, self.Phi, terms.S_norm)
         if self._transform:  # u = T w: the law sees T^T f + (T^T B T) w (docs/derivation.md, section 13)
             u_law = matvec(self._transform, u_law)
         u = self.limited(u_law)
@@ -242,7 +251,7 @@ class AdaptiveSlidingController:
         terms = InputTerms(errors, S, S_norm, sliding_direction(S, S_norm), v, norm(v), (), ())
         mu = quadratic_form(terms.S_e, B)
         u_bar, _ = self._effort(terms, f, mu, self.hysteresis.peek(mu))
-        laws = control(u_bar, S, self.params.Phi), known_model_control(S, f, v, B, self.params.k_pd)
+        laws = control(u_bar, S, self.Phi), known_model_control(S, f, v, B, self.params.k_pd)
         return tuple(matvec(T, w) for w in laws) if T else laws
 
     # -- adaptation -------------------------------------------------------
@@ -254,7 +263,7 @@ class AdaptiveSlidingController:
         f_a, mu_a = self._estimates(theta_f, theta_mu, signals.g_f, signals.g_mu)
         u_bar, _ = self._effort(signals.law_terms, f_a, mu_a, signals.sign)
         rho = rho_switch(mu_a, p.b, p.delta_mu, p.Delta)
-        return weight_rates(signals.S, signals.g_f, signals.g_mu, u_bar, rho, self._k_f, p.k_mu, p.sigma_mu, p.Phi,
+        return weight_rates(signals.S, signals.g_f, signals.g_mu, u_bar, rho, self._k_f, p.k_mu, p.sigma_mu, self.Phi,
                             signals.S_norm)
 
     def advance(self, signals, dt, adapt=True):
@@ -269,14 +278,16 @@ class AdaptiveSlidingController:
         that does not grow with the number of Gaussians (docs/derivation.md, section 7).
         """
         self.hysteresis.value = signals.sign
-        self.previous_command, self.last_step = signals.u, dt
+        self.previous_command = signals.u
         for d, y in zip(self.differentiators, signals.terms.samples):  # measurement = 1: the samples of t_k
             if d is not None:
                 d.step(y, dt)
         p = self.params
         if self._integrating and not signals.limited:  # the integral runs in the dead zone too, not when limited
             self.integral = tuple(i + dt * s for i, s in zip(self.integral, signals.terms.S))
-        if signals.S_norm <= p.Phi or signals.limited or not adapt:
+        Phi, self.last_step = self.Phi, dt  # this step's boundary layer; the next step's fits dt
+        self._fit_boundary_layer()
+        if signals.S_norm <= Phi or signals.limited or not adapt:
             return  # dead zone, or a command the actuators' limits changed: frozen (section 10)
         terms, sign, g_f, g_mu = signals.law_terms, signals.sign, signals.g_f, signals.g_mu
         f_factors = tuple(f_weight_factor(k, s) for k, s in zip(self._k_f, signals.S))
@@ -324,6 +335,7 @@ class AdaptiveSlidingController:
         previous = state["previous_command"]
         self.previous_command = None if previous is None else tuple(previous)
         self.last_step = state["last_step"]
+        self._fit_boundary_layer()
         self.integral = tuple(float(i) for i in state["integral"])
         for d, z in zip(self.differentiators, state["differentiators"]):
             if d is not None:

@@ -62,7 +62,7 @@ class ControllerParameters:
     #: [units of u_j per unit of y_i^(r_i)]
     command_transform: tuple = ()
     first_step: float = 1e-3    #: the step the rate limits assume before the first step [s]
-    max_step: float = 1e-3      #: the largest communication step the design is verified for [s]
+    max_step: float = 1e-3      #: the largest communication step Phi holds for; beyond it Phi h / max_step [s]
     k_I: tuple = ()             #: per output, gain of the optional integral term [1/s]; 0 (or ()): the paper's law
     #: 0: the derivatives y_i', ..., y_i^(r_i - 1) are supplied; 1: estimated from y_i by Levant differentiators
     measurement: int = 0

@@ -215,7 +215,8 @@ def controller_table(description):
                                         float(value), ("command_transform", j * len(outputs) + i), None))
     parameters.append(parameter("first_step", "s", "Communication step the rate limits assume before the first "
                                 "step (then the host's own)", float(design["first_step"]), ("first_step", None)))
-    parameters.append(parameter("max_step", "s", "Largest communication step the design is verified for: a longer "
-                                "one is logged as a warning", float(design["max_step"]), ("max_step", None)))
+    parameters.append(parameter("max_step", "s", "Largest communication step the design's Phi holds for: a longer "
+                                "one widens Phi to Phi h / max_step, with a warning", float(design["max_step"]),
+                                ("max_step", None)))
     table = tuple(parameters) + tuple(inputs) + tuple(results)
     return Layout(measured, references, network_names, tuple(c.position for c in commands), table)

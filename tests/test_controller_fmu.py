@@ -99,8 +99,9 @@ def test_fmpy_command_line_with_input_csv_equals_core(built_fmus, tmp_path):
     """The documented command: fmpy simulate ... --input-file ... --output-interval 0.001, in a subprocess.
 
     fmpy applies the inputs of t_k, steps by t_k+1 - t_k, and records at t_k+1 before
-    applying the next inputs: its row k+1 is the core's evaluation of inputs(t_k) with
-    the weights after the step.
+    applying the next inputs: its row k+1 is the command the step committed, the core's
+    evaluation of inputs(t_k) with the weights before the step, which the FMU holds until
+    its inputs change.
     """
     scenario, steps = Scenario(), 1500
     rows = _record_inputs(scenario, steps)
@@ -135,7 +136,7 @@ def test_fmpy_command_line_with_input_csv_equals_core(built_fmus, tmp_path):
     for k, row in enumerate(rows[:-1]):
         signals = core.evaluate(*grouped(row))
         core.advance(signals, (k + 1) * STEP - k * STEP)  # fmpy's step: the difference of its time grid
-        expected.append(controller_fmu_outputs(core.evaluate(*grouped(row))))
+        expected.append(controller_fmu_outputs(signals))  # fmpy records before the next inputs: the held command
     got = np.array([[float(r[n]) for n in OUTPUT_NAMES] for r in recorded])
     np.testing.assert_array_equal(got, np.array(expected))
 

@@ -272,3 +272,24 @@ def test_advance_commits_the_hysteresis_sign():
     assert controller.evaluate(outputs, references, x).sign == -1
     set_mu_a(0.8 * params.delta_mu)
     assert controller.evaluate(outputs, references, x).sign == 1
+
+
+
+def test_the_boundary_layer_widens_with_a_step_beyond_max_step_and_narrows_back():
+    """Phi in use is the design's up to max_step and Phi h / max_step beyond (docs/derivation.md, section 7):
+    the step over the layer's width, which the boundary layer's recursion is stable by, stays the design's.
+    The width a step's evaluation used is the one its dead zone uses; the next evaluation takes the new step's."""
+    p = winged_cone().parameters()
+    core = AdaptiveSlidingController(p)
+    assert (p.first_step, p.max_step, core.Phi) == (1e-3, 5e-3, p.Phi)
+    trim = (15060.0, 0.0, 110000.0, 0.03, 0.0, 0.18, 0.0)
+    outputs, references = ((15060.0, 0.0, 0.0), (110000.0, 0.0, 0.0, 0.0)), ((15060.0, 0.0, 0.0, 0.0),
+                                                                          (110000.0, 0.0, 0.0, 0.0, 0.0))
+    core.start_at(trim)
+    for step, widening in ((1e-2, 2.0), (8e-3, 1.6), (5e-3, 1.0), (2.5e-4, 1.0), (1e-2, 2.0)):
+        signals = core.evaluate(outputs, references, trim)
+        core.advance(signals, step)
+        assert core.Phi == pytest.approx(p.Phi * widening, rel=1e-15), step
+    restored = AdaptiveSlidingController(p)
+    restored.set_state(core.get_state())  # the width follows the step the state holds
+    assert restored.Phi == core.Phi

@@ -392,6 +392,8 @@ CASES = {
     "paper": lambda: _winged_cone_case(None, 60.0),
     "integral": lambda: _winged_cone_case(INTEGRAL_OPTION, 10.0),
     "measurement": lambda: _winged_cone_case(OUTPUT_FEEDBACK, 10.0),
+    # the host's 1 ms twice max_step: the boundary layer widened to 2 Phi from the first command on
+    "beyond_max_step": lambda: _winged_cone_case({"max_step": 5e-4}, 10.0),
     "coupled_masses": lambda: _case(load_description(DESCRIPTIONS / "coupled_masses.toml"), Masses()),
     "three_outputs": lambda: _case(parse_description(tomllib.loads(THREE_OUTPUTS), "three_axis.toml"), ThreeAxis()),
     "one_output_measured": lambda: _case(parse_description(tomllib.loads(ONE_OUTPUT), "fourth_order.toml"),

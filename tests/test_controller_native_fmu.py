@@ -272,3 +272,27 @@ def test_a_first_step_beyond_max_step_is_warned_in_the_python_fmus_words(built_f
         fmu.initialize()
         fmu.fmu.doStep(0.0, 0.005)  # max_step itself: no warning
         assert "exceeds max_step" not in fmu.log_text()
+
+
+
+def test_the_outputs_hold_the_committed_command_until_an_input_is_set(built_fmus):
+    """After doStep the outputs are the command the step committed (a Jacobi host reads them before it sets the
+    next inputs, so the plant receives the sequence the rate limit counts from), re-evaluated with the new weights
+    once an input is set, even to the value it held; the pythonfmu and the native FMU alike, to the bit."""
+    names = ["beta_c", "delta_e", "S_norm", "mu_a"]
+    evaluations = []
+    for fmu_name in ("AdaptiveSlidingController.fmu", "AdaptiveSlidingControllerNative.fmu"):
+        with Slave(built_fmus[fmu_name]) as fmu:
+            fmu.initialize()
+            V = fmu.get(["V"])[0] - 5.0  # ||S|| = lambda_V^2 5 ft/s = 31 ft/s3 > Phi, unlimited: the weights adapt
+            fmu.set({"V": V})
+            committed = fmu.get(names)
+            fmu.fmu.doStep(0.0, 1e-3)
+            assert fmu.get(names) == committed, fmu_name
+            fmu.set({"V": V})
+            again = fmu.get(names)
+            assert again[2] == committed[2] and again[3] != committed[3], fmu_name  # the new weights' mu^a
+            fmu.fmu.doStep(1e-3, 1e-3)
+            assert fmu.get(names) == again, fmu_name
+            evaluations.append((committed, again))
+    assert evaluations[0] == evaluations[1]

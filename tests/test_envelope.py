@@ -37,6 +37,8 @@ GRID = {
 }
 #: (step [s], order, integral option): (velocity error [ft/s], altitude error [ft], max |delta_e| [deg])
 STEP_TABLE = {
+    (2.5e-4, "gauss-seidel", False): (0.479, 0.063, 8.58),
+    (2.5e-4, "jacobi", False): (0.479, 0.063, 8.58),
     (5e-4, "gauss-seidel", False): (0.4792, 0.06300, 8.552),
     (5e-4, "jacobi", False): (0.4792, 0.06301, 8.593),
     (1e-3, "gauss-seidel", False): (0.4791, 0.06299, 8.526),
@@ -45,9 +47,18 @@ STEP_TABLE = {
     (2e-3, "jacobi", False): (0.4787, 0.06294, 8.702),
     (5e-3, "gauss-seidel", False): (0.4773, 0.06276, 8.702),
     (5e-3, "jacobi", False): (0.4776, 0.06279, 9.301),
+    # beyond max_step = 5 ms the boundary layer widens to Phi h / 5 ms: the errors grow with it
+    (8e-3, "gauss-seidel", False): (0.765, 0.101, 8.91),
+    (8e-3, "jacobi", False): (0.759, 0.100, 10.72),
+    (1e-2, "gauss-seidel", False): (0.959, 0.126, 9.27),
+    (1e-2, "jacobi", False): (0.951, 0.125, 11.70),
     (5e-3, "gauss-seidel", True): (0.05183, 0.01190, 10.70),
-    (5e-3, "jacobi", True): (0.05184, 0.01190, 12.01),
+    (5e-3, "jacobi", True): (0.05184, 0.01190, 11.97),
+    (1e-2, "gauss-seidel", True): (0.104, 0.024, 11.72),
+    (1e-2, "jacobi", True): (0.103, 0.024, 13.05),
 }
+#: the elevator's rate limit [deg/s], which the plant must receive in both orders
+ELEVATOR_RATE_LIMIT = 100.0
 
 
 def _pool():
@@ -84,9 +95,10 @@ def host_steps(built_fmus):
                                         [c[1] for c in cases], parameters)))
 
 
-def test_every_supported_step_is_clean_in_both_orders(host_steps):
-    """0.5 to 5 ms, Gauss-Seidel and Jacobi, 60 s: spec met and the elevator's step-to-step change after
-    20 s under 0.05 deg (measured: 5.7e-5 deg per ms of step, the elevator's smooth motion)."""
+def test_every_host_step_is_clean_in_both_orders(host_steps):
+    """0.25 to 10 ms, Gauss-Seidel and Jacobi, 60 s: spec met, the elevator's step-to-step change after
+    20 s under 0.05 deg (measured: 5.7e-5 deg per ms of step, the elevator's smooth motion), and what the
+    plant receives (the recorded command: the master sets the plant's input from it) within the rate limit."""
     assert {s for s, _, integral in STEP_TABLE if not integral} == set(STEPS)
     for case, (velocity, altitude, max_elevator) in STEP_TABLE.items():
         f = host_steps[case]
@@ -94,6 +106,7 @@ def test_every_supported_step_is_clean_in_both_orders(host_steps):
         assert (f["velocity_error"], f["altitude_error"]) == pytest.approx((velocity, altitude), rel=PIN), case
         assert f["max_elevator_deg"] == pytest.approx(max_elevator, rel=PIN), case
         assert f["chatter_deg"] < 6e-5 * case[0] / 1e-3 + 1e-6, case
+        assert f["max_elevator_rate_deg_s"] <= ELEVATOR_RATE_LIMIT * (1 + 1e-9), case
 
 
 def test_a_step_beyond_max_step_is_warned_at_the_first_step(built_fmus):

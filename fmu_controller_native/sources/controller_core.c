@@ -135,11 +135,12 @@ struct ctrl_core {
     int *weight_at;      /* per output, where its surface weights start in weights (r_i each) */
     int *measured_at;    /* per output, where its measurements start in the flat input (and in errors) */
     int *reference_at;
-    double k_pd, sigma_v, sigma_f, sigma_mu, delta_mu, Delta, b, Phi, k_mu, mu_initial, max_step;
+    double k_pd, sigma_v, sigma_f, sigma_mu, delta_mu, Delta, b, design_Phi, k_mu, mu_initial, max_step;
     int measurement;
     basis f, mu;
     /* state */
     double *centre, *theta_f, *theta_mu, *previous, *integral, last_step;
+    double Phi;          /* the boundary layer in use: design_Phi widened by last_step beyond max_step */
     int *previous_known, has_previous, hysteresis;
     differentiator *diff;
     /* the input terms: errors (sum r), S, S_e, v, samples (m), g_f (N_f), g_mu (N_mu); law terms lS, lS_e, lv */
@@ -504,6 +505,13 @@ void ctrl_free(ctrl_core *c) {
     free(c);
 }
 
+/* Phi in use (the Python core's _fit_boundary_layer): the design's Phi up to max_step, beyond it
+ * Phi last_step / max_step, keeping the step over the layer's width the design verified (derivation, 14) */
+static void fit_boundary_layer(ctrl_core *c) {
+    double widening = c->last_step / c->max_step;
+    c->Phi = c->design_Phi * (widening > 1.0 ? widening : 1.0);
+}
+
 /* surfaces.surface_weights: C(r-1, k) lambda^k, k = 0..r-1 */
 static void surface_weights(double *w, int r, double lam) {
     int k;
@@ -589,7 +597,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->delta_mu = p->delta_mu;
     c->Delta = p->Delta;
     c->b = p->b;
-    c->Phi = p->Phi;
+    c->design_Phi = p->Phi;
     c->k_mu = p->k_mu;
     c->mu_initial = p->mu_initial;
     c->max_step = p->max_step;
@@ -636,6 +644,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->hysteresis = p->hysteresis_initial;
     c->has_previous = 0;
     c->last_step = p->first_step;
+    fit_boundary_layer(c);
     if (p->measurement)
         for (k = 0; k < m; k++) {
             c->diff[k].order = c->r[k] - 1 + p->differentiator_extra_order;
@@ -900,7 +909,7 @@ static double rate(ctrl_core *c, double t, double s, const double *f_drift, doub
 
 int ctrl_advance(ctrl_core *c, double dt, int adapt) {
     int i, j, m = c->m, f_size = c->f.size;
-    double G_f, G_mu, half, k1, k2, k3, k4, s, *f_drift;
+    double G_f, G_mu, half, k1, k2, k3, k4, s, *f_drift, Phi;
     if (!c->signals_valid) {
         snprintf(c->message, sizeof c->message, "advance needs the law evaluated at the step's inputs");
         return 1;
@@ -909,13 +918,15 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
     memcpy(c->previous, c->u, sizeof(double) * (size_t)m);
     for (j = 0; j < m; j++) c->previous_known[j] = 1;
     c->has_previous = 1;
-    c->last_step = dt;
     for (i = 0; i < m; i++)
         if (c->measurement && c->diff[i].order > 0) differentiator_step(&c->diff[i], c->samples[i], dt);
     if (c->integrating && !c->limited)
         for (i = 0; i < m; i++) c->integral[i] = c->integral[i] + dt * c->S[i];
     c->signals_valid = 0;  /* the weights and memories changed: the outputs at the same inputs change */
-    if (c->lS_norm <= c->Phi || c->limited || !adapt) return 0;  /* dead zone, or limited: frozen */
+    Phi = c->Phi;  /* this step's boundary layer; the next step's fits dt */
+    c->last_step = dt;
+    fit_boundary_layer(c);
+    if (c->lS_norm <= Phi || c->limited || !adapt) return 0;  /* dead zone, or limited: frozen */
     G_f = dot(c->g_f, c->g_f, f_size);
     G_mu = dot(c->g_mu, c->g_mu, c->mu.size);
     f_drift = c->drift;  /* d f^a_i / dt, then the factors k_f,i S_i */
@@ -1012,6 +1023,7 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
         c->previous[j] = state[at++];
     }
     c->last_step = state[at++];
+    fit_boundary_layer(c);
     for (j = 0; j < c->m; j++) c->integral[j] = state[at++];
     for (i = 0; i < c->m; i++)
         if (c->measurement && c->diff[i].order > 0) {

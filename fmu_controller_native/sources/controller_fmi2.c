@@ -14,9 +14,10 @@
  * is set, at fmi2Reset and fmi2SetFMUstate), its state copied back into the instance data after every call that
  * changes it, and dropped by any call that fails half way, so that the instance data alone always say what the
  * core holds (an FMU state is a copy of them) and a core remade from them is the same. As in the pythonfmu FMU:
- * the outputs are those of the present inputs whenever read (computed once per set of inputs); a step integrates
- * the weights with the inputs held, and the outputs after it are the law of the same input terms with the new
- * weights; until the first step the networks' operating point follows the inputs (the first step fixes it). */
+ * the outputs are those of the present inputs whenever read (computed once per set of inputs); a step commits
+ * the command of its inputs and integrates the weights with them held, and the outputs after it hold that
+ * command until an input is set; until the first step the networks' operating point follows the inputs (the
+ * first step fixes it). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -220,21 +221,24 @@ int model_get_real(model_data *m, unsigned vr, double *value, char reason[MODEL_
 static int beyond_max_step(const double *values, double dt, char reason[MODEL_REASON]) {
     ctrl_parameter_storage storage;
     ctrl_parameters p;
-    char step[32], largest[32], layer[32];
+    char step[32], largest[32], layer[32], widened[32];
     ctrl_parameters_from(values, &storage, &p);
     if (!(dt > p.max_step * (1 + 1e-9))) return 0;
     model_repr(dt, step);
     model_repr(p.max_step, largest);
     model_repr(p.Phi, layer);
-    snprintf(reason, MODEL_REASON, "the host's communication step = %s s exceeds max_step = %s s, the largest the "
-             "design is verified for (beyond it the boundary layer Phi = %s may let the commands chatter, the more "
-             "so with a step of delay: raise Phi, README 'The controller where it is dropped')", step, largest,
-             layer);
+    model_repr(p.Phi * (dt / p.max_step), widened);  /* as the core's fit_boundary_layer widens it */
+    snprintf(reason, MODEL_REASON, "the host's communication step = %s s exceeds max_step = %s s, the largest step "
+             "the design's Phi = %s holds for: the boundary layer is widened to Phi = %s (Phi times the step over "
+             "max_step, which keeps it stable), the steady tracking errors with it; for the design's accuracy at "
+             "this step set Phi and max_step (docs: the controller, 'The controller where it is dropped')", step,
+             largest, layer, widened);
     return 1;
 }
 
-/* The weights over dt with the inputs held, then the law of the same input terms with the new weights (the
- * Python FMU's outputs after a step, before any input is set): one core for both. */
+/* The command of the present inputs committed and the weights integrated over dt with the inputs held; the
+ * outputs then hold that command until an input is set (model_set_real clears `current`), as the Python FMU's
+ * do: whatever the host's order the plant receives the one sequence of commands the rate limit counts from. */
 int model_do_step(model_data *m, double dt, char reason[MODEL_REASON], void **cache) {
     ctrl_core *core;
     char text[32];
@@ -249,12 +253,12 @@ int model_do_step(model_data *m, double dt, char reason[MODEL_REASON], void **ca
         forget(cache);
         return -1;
     }
-    if (ctrl_advance(core, dt, 1) != 0 || ctrl_law(core) != 0) {
+    ctrl_outputs(core, m->outputs);
+    if (ctrl_advance(core, dt, 1) != 0) {
         snprintf(reason, MODEL_REASON, "%.500s", ctrl_message(core));
         forget(cache);
         return -1;
     }
-    ctrl_outputs(core, m->outputs);
     ctrl_get_state(core, m->state);
     m->current = 1;
     if (m->started) return 0;

@@ -24,8 +24,8 @@ from .scenario import Scenario, at_flight_condition
 
 MACHS = (10.0, 12.0, 15.0, 18.0)
 ALTITUDES = (100_000.0, 110_000.0, 120_000.0)             #: [ft]
-STEPS = (5e-4, 1e-3, 2e-3, 5e-3)                           #: the supported communication steps [s]
-BEYOND = (1e-2,)                                           #: a step beyond them, for contrast [s]
+#: the host steps tried [s]: beyond max_step (5 ms) the controller widens its boundary layer (derivation, 7)
+STEPS = (2.5e-4, 5e-4, 1e-3, 2e-3, 5e-3, 8e-3, 1e-2)
 ORDERS = ("gauss-seidel", "jacobi")
 #: the master's outputs the figures need
 RECORDED = ["plant.V", "plant.h", "plant.alpha", "plant.gamma", "reference.V_d", "reference.h_d",
@@ -79,16 +79,18 @@ def grid_table(results):
 
 def step_table(results):
     lines = ["| law | step | order | max abs(V - V_d), t >= 20 s | max abs(h - h_d), t >= 25 s | "
-             "chatter: max abs(delta_e(k+1) - delta_e(k)), t >= 20 s | max abs(delta_e) | clean |",
-             "|---|---|---|---|---|---|---|---|"]
+             "chatter: max abs(delta_e(k+1) - delta_e(k)), t >= 20 s | max abs(delta_e) | "
+             "max delta_e rate the plant receives | clean |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for (law, step, algorithm), f in results:
         head = f"| {law} | {step * 1e3:g} ms | {algorithm} | "
         if isinstance(f, str):
-            lines.append(head + f"- | - | - | - | {f} |")
+            lines.append(head + f"- | - | - | - | - | {f} |")
             continue
         clean = "yes" if is_clean(f) else "no"
         lines.append(head + f"{f['velocity_error']:.3f} ft/s | {f['altitude_error']:.3f} ft | "
-                     f"{f['chatter_deg']:.4f} deg | {f['max_elevator_deg']:.2f} deg | {clean} |")
+                     f"{f['chatter_deg']:.4f} deg | {f['max_elevator_deg']:.2f} deg | "
+                     f"{f['max_elevator_rate_deg_s']:.1f} deg/s | {clean} |")
     return "\n".join(lines)
 
 
@@ -97,7 +99,7 @@ def main(argv=None):
     system = argv[0] if argv else "build/HypersonicLoop.ssp"
     conditions = [(m, a) for m in MACHS for a in ALTITUDES]
     laws = {"the paper's": None, "integral option": integral_option_overrides()}
-    cases = [(law, s, o) for law in laws for s in STEPS + BEYOND for o in ORDERS]
+    cases = [(law, s, o) for law in laws for s in STEPS for o in ORDERS]
     with ProcessPoolExecutor() as pool:
         grid = list(zip(conditions, pool.map(flight_condition, *zip(*conditions))))
         steps = list(zip(cases, pool.map(host_step, [system] * len(cases), [c[1] for c in cases],
@@ -105,9 +107,8 @@ def main(argv=None):
     print(grid_table(grid), end="\n\n")
     print(step_table(steps))
     flown = sum(not isinstance(f, str) and meets_spec(f) for _, f in grid)
-    clean = sum(not isinstance(f, str) and is_clean(f) for (_, step, _), f in steps if step in STEPS)
-    print(f"\n{flown} of {len(grid)} flight conditions meet the spec; "
-          f"{clean} of {len(laws) * len(STEPS) * len(ORDERS)} supported host steps are clean")
+    clean = sum(not isinstance(f, str) and is_clean(f) for _, f in steps)
+    print(f"\n{flown} of {len(grid)} flight conditions meet the spec; {clean} of {len(steps)} host steps are clean")
     return 0
 
 
