@@ -53,6 +53,7 @@ nav:
       - Errors: errors.md
       - Other FMI tools: interoperability.md
       - Performance: performance.md
+      - Field cases: field-cases.md
   - Design:
       - Layout and layers: design.md
       - Adding a plant FMU: adding-a-plant.md

@@ -11,6 +11,7 @@ from functools import cache
 import numpy as np
 
 from hypersonic_cosim.fmu_controller.description import DESCRIPTIONS, load_description
+from hypersonic_cosim.fmu_plant.actuators import Actuators
 from hypersonic_cosim.fmu_plant.derivatives import input_output_form
 from hypersonic_cosim.fmu_plant.variables import configuration_from
 
@@ -20,6 +21,13 @@ VELOCITY_FROM, ALTITUDE_FROM, TOLERANCE = 20.0, 25.0, 1.0
 CHATTER_FROM = VELOCITY_FROM
 #: Issue 9's limit on the elevator's step-to-step change after 20 s [deg]
 CHATTER_LIMIT = 0.05
+#: The target on the elevator's time on its rate limit: at most 1 % of the run after its first second
+RATE_LIMITED_FROM, RATE_LIMITED_LIMIT = 1.0, 1.0           #: [s], [%]
+#: A command within this relative margin of a limit is on it [-]: the controller's limiter lands on the
+#: limit up to the rounding of its arithmetic
+ON_LIMIT = 1e-9
+#: The plant's actuator limits (the controller's by default too), what the commands are held to
+PLANT_ACTUATORS = Actuators()
 #: The paper's controller description, the project's own file
 PAPER_DESCRIPTION = DESCRIPTIONS / "winged_cone.toml"
 
@@ -35,11 +43,11 @@ def _largest(values):
     return float(values.max()) if values.size else math.nan
 
 
-def tracking(t, V, V_d, h, h_d, alpha, gamma):
-    """Max |V - V_d| [ft/s] for t >= 20 s, max |h - h_d| [ft] for t >= 25 s, and the largest workspace
-    excursions from the start (V [ft/s], h [ft], alpha and gamma [deg])."""
-    return {"velocity_error": _largest(np.abs(V - V_d)[t >= VELOCITY_FROM]),
-            "altitude_error": _largest(np.abs(h - h_d)[t >= ALTITUDE_FROM]),
+def tracking(t, V, V_d, h, h_d, alpha, gamma, velocity_from=VELOCITY_FROM, altitude_from=ALTITUDE_FROM):
+    """Max |V - V_d| [ft/s] for t >= ``velocity_from`` (20 s), max |h - h_d| [ft] for t >= ``altitude_from``
+    (25 s), and the largest workspace excursions from the start (V [ft/s], h [ft], alpha and gamma [deg])."""
+    return {"velocity_error": _largest(np.abs(V - V_d)[t >= velocity_from]),
+            "altitude_error": _largest(np.abs(h - h_d)[t >= altitude_from]),
             "max_dV": float(np.abs(V - V[0]).max()), "max_dh": float(np.abs(h - h[0]).max()),
             "max_alpha_deg": math.degrees(float(np.abs(alpha).max())),
             "max_gamma_deg": math.degrees(float(np.abs(gamma).max()))}
@@ -64,6 +72,32 @@ def commands(t, beta_c, delta_e, limited):
             "chatter_deg": float(change[late].max()) if late.any() else math.nan}
 
 
+def time_on_limits(t, beta_c, delta_e, actuators=PLANT_ACTUATORS, after=RATE_LIMITED_FROM):
+    """The shares of the run [%] the commands, sampled at the communication points ``t`` [s] and held over
+    each step, sat on a limit of ``actuators`` (the plant's by default).
+
+    The elevator is on its rate limit over the step from t_k where
+    |delta_e(k+1) - delta_e(k)| >= (1 - 1e-9) rate limit (t_k+1 - t_k), on its deflection limit where
+    |delta_e(k)| >= (1 - 1e-9) deflection limit; the throttle where beta_c(k) is at its minimum or maximum.
+    The rate-limit share is also given over the steps from ``after`` [s] on (the target's "after the first
+    second"); NaN for a run that ends before it.
+    """
+    steps = np.diff(t)
+    margin = 1.0 - ON_LIMIT
+    elevator, throttle = np.asarray(delta_e), np.asarray(beta_c)[:-1]
+    on_rate = np.abs(np.diff(elevator)) >= margin * actuators.elevator_rate_limit * steps
+    on_deflection = np.abs(elevator[:-1]) >= margin * actuators.elevator_limit
+    on_range = (throttle <= actuators.throttle_min) | (throttle >= actuators.throttle_max)
+    late = t[:-1] >= after
+
+    def share(held, where=slice(None)):
+        total = steps[where].sum()
+        return float(100.0 * steps[where][held[where]].sum() / total) if total > 0 else math.nan
+
+    return {"elevator_rate_limited_pct": share(on_rate), "elevator_rate_limited_late_pct": share(on_rate, late),
+            "elevator_deflection_limited_pct": share(on_deflection), "throttle_limited_pct": share(on_range)}
+
+
 def meets_spec(figures):
     return figures["velocity_error"] < TOLERANCE and figures["altitude_error"] < TOLERANCE
 
@@ -80,11 +114,12 @@ def of_direct(result):
             **commands(r["time"], r["beta_c"], r["delta_e"], r["limited"])}
 
 
-def of_cosimulation(column):
-    """Tracking and command figures of the HypersonicLoop system's results ({name: array})."""
+def of_cosimulation(column, velocity_from=VELOCITY_FROM, altitude_from=ALTITUDE_FROM):
+    """Tracking and command figures of the HypersonicLoop system's results ({name: array}), the tracking
+    errors over t >= ``velocity_from`` and t >= ``altitude_from`` [s]."""
     c = column
     return {**tracking(c["time"], c["plant.V"], c["reference.V_d"], c["plant.h"], c["reference.h_d"],
-                       c["plant.alpha"], c["plant.gamma"]),
+                       c["plant.alpha"], c["plant.gamma"], velocity_from, altitude_from),
             **commands(c["time"], c["controller.beta_c"], c["controller.delta_e"], c["controller.limited"])}
 
 

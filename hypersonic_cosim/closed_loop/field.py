@@ -1,0 +1,312 @@
+"""Field cases: named maneuvers, host steps, sensors and faults through the master, and their table.
+
+``python -m hypersonic_cosim.closed_loop.field [SYSTEM.ssp] [--markdown PATH]`` runs every case of
+:func:`cases` through :func:`hypersonic_cosim.master.simulate_ssp` (the system: default
+build/HypersonicLoopAllNative.ssp, the native FMUs), in worker processes, and prints the Markdown table
+(``--markdown docs/field-cases.md`` writes it there, with its header). A case is data (:class:`Case`):
+the system's parameter overrides, the step, the order, the stop time and the windows it is judged in;
+:func:`run_case` is a function of them alone.
+
+Each case's figures:
+
+* the tracking errors over its windows: max |V - V_d| [ft/s] for t >= the velocity window's start and
+  max |h - h_d| [ft] for t >= the altitude window's, both under 1 ft/s, 1 ft to meet the spec. The paper's
+  maneuver keeps the paper's windows (20 s, 25 s); a sine has no end and is judged from the same 20 s,
+  25 s; a prefiltered step is judged 10 s (V) and 15 s (h) after its command is within 1 % of the step
+  (:func:`after_step`: the paper's windows stand so to its own step at 0 s, within 1 % at 11 s); a fault
+  10 s after it;
+* max |alpha| [deg], max |delta_e| [deg], the largest delta_e rate [deg/s], the shares of time [%] a
+  command sat on a limit (:func:`~hypersonic_cosim.closed_loop.metrics.time_on_limits`: the elevator on its
+  rate limit, over the run and after its first second, on its deflection limit, the throttle at 0 or 1),
+  and the chatter: the largest |delta_e(k+1) - delta_e(k)| [deg] after 20 s;
+* passed: the spec met, the chatter at most 0.05 deg and the elevator on its rate limit at most 1 % of the
+  time after the first second; or the master's reason when the run failed (a CoSimulationError: the plant
+  refusing a step beyond its alpha limit), or why it was skipped (a parameter the system's FMU does not
+  have yet).
+
+The elevator figures are of what the plant receives. The master records only the outputs its loop reads
+(``simulate_ssp(outputs=...)`` selects among them), so the plant's input ``delta_e`` cannot be recorded
+in the compiled loop; ``CoSimulation.get("plant.delta_e")`` reads it (fmi2GetReal on an input) but
+returns to Python at every step. The figures use ``controller.delta_e`` instead: the connection
+controller.delta_e -> plant.delta_e has no unit conversion or transformation (rad to rad), and the
+master sets the plant's input at t_k from the very value it read and records at t_k, in either order
+(under Jacobi the controller's output it reads at t_k is the one computed from the inputs of t_k-1). So
+the two are the same numbers at every communication point;
+``tests/test_field_cases.py`` reads the plant's input through fmi2GetReal at every step and checks it.
+"""
+import argparse
+import math
+import sys
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+
+from hypersonic_cosim.fmu_plant.errors import PlantError
+from hypersonic_cosim.fmu_reference.commands import PrefilteredStep, ReferenceParameters
+
+from .envelope import ALTITUDES, MACHS, RECORDED
+from .metrics import (
+    ALTITUDE_FROM,
+    CHATTER_LIMIT,
+    RATE_LIMITED_LIMIT,
+    VELOCITY_FROM,
+    meets_spec,
+    of_cosimulation,
+    time_on_limits,
+)
+from .scenario import Scenario, at_flight_condition
+
+SYSTEM = "build/HypersonicLoopAllNative.ssp"
+#: the system the sensor cases run on: only the pythonfmu plant has sensor noise
+PYTHONFMU_SYSTEM = "HypersonicLoop.ssp"
+STOP = 60.0                   #: the stop time of a case whose windows it leaves long enough [s]
+JUDGED = 25.0                 #: the least time a case is judged over [s]
+STEP_TIME = 5.0               #: a step maneuver's start, after the opening transient [s]
+SETTLED = 0.01                #: a prefiltered step's maneuver ends when its command is within 1 % of the step [-]
+VELOCITY_SETTLE, ALTITUDE_SETTLE = 10.0, 15.0  #: the windows' start after a maneuver's end [s]
+PAPER_WINDOWS = (VELOCITY_FROM, ALTITUDE_FROM)  #: the paper's windows: |V - V_d| from 20 s, |h - h_d| from 25 s
+FAULT_TIME, FAULT_FACTOR, FAULT_JUDGED_AFTER = 30.0, 0.3, 10.0  #: [s], [-], [s]
+
+
+@dataclass(frozen=True)
+class Case:
+    group: str
+    name: str
+    parameters: tuple = ()         #: (("component.variable", value in its unit), ...) overrides
+    windows: tuple = PAPER_WINDOWS  #: (velocity window's start, altitude window's start) [s]; both end at stop
+    stop: float = STOP             #: [s]
+    step: float = 1e-3             #: communication step [s]
+    algorithm: str = "gauss-seidel"
+    pythonfmu: bool = False        #: run on HypersonicLoop.ssp (the pythonfmu FMUs) beside the given system
+
+
+def _settling(bandwidth, order):
+    """The time [s] after its step a prefiltered step's command is within 1 % of the step, to the next
+    whole second, from the reference's own closed form."""
+    command = PrefilteredStep(0.0, 1.0, 0.0, bandwidth, order, order=1)
+    t = 1.0
+    while 1.0 - command.derivatives(t)[0] > SETTLED:
+        t += 1.0
+    return t
+
+
+def after_step(step_time, bandwidth, order):
+    """(windows [s], stop [s]) of a prefiltered step at ``step_time`` [s] through omega^n / (s + omega)^n
+    (``bandwidth`` [rad/s], n = ``order``): judged from 10 s (V), 15 s (h) after the command is within 1 %;
+    run at least 25 s past the later window's start (to the next 10 s), 60 s at least."""
+    end = step_time + _settling(bandwidth, order)
+    windows = (end + VELOCITY_SETTLE, end + ALTITUDE_SETTLE)
+    return windows, max(STOP, 10.0 * math.ceil((windows[1] + JUDGED) / 10.0))
+
+
+def maneuvers():
+    """{name: (the reference's overrides, windows [s], stop [s])}: one line a maneuver."""
+    r = ReferenceParameters()
+    velocity = after_step(STEP_TIME, r.prefilter_bandwidth, r.prefilter_order)
+    altitude = after_step(STEP_TIME, r.altitude_prefilter_bandwidth, r.altitude_prefilter_order)
+    hold_h, hold_V = {"altitude_amplitude": 0.0}, {"velocity_step": 0.0}
+    return {
+        "V step +200 ft/s": ({**hold_h, "velocity_step": 200.0, "velocity_step_time": STEP_TIME}, *velocity),
+        "V step -100 ft/s": ({**hold_h, "velocity_step": -100.0, "velocity_step_time": STEP_TIME}, *velocity),
+        "h sine +-300 ft, 0.05 Hz": ({**hold_V, "altitude_amplitude": 300.0}, PAPER_WINDOWS, STOP),
+        "h sine +-500 ft, 0.05 Hz": ({**hold_V, "altitude_amplitude": 500.0}, PAPER_WINDOWS, STOP),
+        "the paper's (V +50 ft/s, h +-100 ft 0.05 Hz)": ({}, PAPER_WINDOWS, STOP),
+        "climb +2,000 ft": ({**hold_h, **hold_V, "altitude_step": 2000.0, "altitude_step_time": STEP_TIME},
+                            *altitude),
+        "descent -2,000 ft": ({**hold_h, **hold_V, "altitude_step": -2000.0, "altitude_step_time": STEP_TIME},
+                              *altitude),
+    }
+
+
+def _at(mach, altitude):
+    """The overrides that trim the plant at (``mach``, ``altitude`` [ft]) with the reference's V_0, h_0 moved
+    there; None where it does not trim."""
+    try:
+        s = at_flight_condition(Scenario(), mach, altitude)
+    except PlantError:
+        return None
+    return {"plant.trim_mach": mach, "plant.trim_altitude": altitude, "reference.V_0": s.reference.V_0,
+            "reference.h_0": s.reference.h_0}
+
+
+def _items(overrides):
+    return tuple(sorted(overrides.items()))
+
+
+def cases():
+    """Every field case, in the table's order."""
+    paper = _items({})
+    table = []
+    for mach in MACHS:
+        for altitude in ALTITUDES:
+            at = _at(mach, altitude)
+            if at is None:  # Mach 10 at 120,000 ft: no equilibrium
+                continue
+            for name, (reference, windows, stop) in maneuvers().items():
+                overrides = {**at, **{f"reference.{k}": v for k, v in reference.items()}}
+                table.append(Case("maneuver", f"Mach {mach:g}, {altitude:,.0f} ft: {name}", _items(overrides),
+                                  windows, stop))
+    for step in (2.5e-4, 5e-4, 1e-3, 2e-3, 5e-3, 8e-3, 1e-2):
+        for algorithm in ("gauss-seidel", "jacobi"):
+            table.append(Case("host step", f"the paper's, {step * 1e3:g} ms, {algorithm}", paper,
+                              step=step, algorithm=algorithm))
+    table.append(Case("sensors", "the paper's, no noise", paper, pythonfmu=True))
+    table.append(Case("sensors", "the paper's, V noise 0.5 ft/s, h noise 2 ft",
+                      _items({"plant.V_noise": 0.5, "plant.h_noise": 2.0}), pythonfmu=True))
+    table.append(Case("fault", f"the paper's, elevator effectiveness x {FAULT_FACTOR:g} from {FAULT_TIME:g} s",
+                      _items({"plant.elevator_fault_time": FAULT_TIME, "plant.elevator_fault_factor": FAULT_FACTOR}),
+                      (FAULT_TIME + FAULT_JUDGED_AFTER,) * 2))
+    return table
+
+
+def missing_parameters(system, names):
+    """The "component.variable" of ``names`` the system's FMUs do not have, read from their model
+    descriptions (no FMU unpacked past that, none loaded)."""
+    from fmpy import read_model_description
+
+    from hypersonic_cosim.master.ssd import read_system
+    description = read_system(system)
+    wanted = {}
+    for name in names:
+        component, variable = name.split(".", 1)
+        wanted.setdefault(component, []).append(variable)
+    missing = []
+    with tempfile.TemporaryDirectory() as folder:
+        for component, variables in wanted.items():
+            archive = description.files.copy_to(description.components[component].source, Path(folder) / "a.fmu")
+            have = {v.name for v in read_model_description(str(archive), validate=False).modelVariables}
+            missing += [f"{component}.{v}" for v in variables if v not in have]
+    return missing
+
+
+def run_case(system, parameters, step, algorithm, stop, windows):
+    """The figures of ``system`` through the master with the ``parameters`` overrides (("component.variable",
+    value), ...) at ``step`` [s] in ``algorithm``'s order to ``stop`` [s], the tracking judged over
+    ``windows`` (velocity's, altitude's start [s]); {"skipped": why} where the system's FMUs lack a
+    parameter, {"failure": the master's reason} where the run failed."""
+    from hypersonic_cosim.master import CoSimulationError, simulate_ssp
+    missing = missing_parameters(system, [name for name, _ in parameters])
+    if missing:
+        by_component = {}
+        for name in missing:
+            component, variable = name.split(".", 1)
+            by_component.setdefault(component, []).append(variable)
+        return {"skipped": "needs " + "; ".join(f"the {c}'s {', '.join(v)}" for c, v in by_component.items())}
+    try:
+        results = simulate_ssp(system, stop_time=stop, step_size=step, algorithm=algorithm,
+                               parameters=dict(parameters), outputs=RECORDED)
+    except CoSimulationError as error:
+        return {"failure": str(error).splitlines()[0]}
+    figures = {**of_cosimulation(results, *windows),
+               **time_on_limits(results["time"], results["controller.beta_c"], results["controller.delta_e"])}
+    return {**figures, "passed": passed(figures)}
+
+
+def passed(figures):
+    """Spec met, chatter at most 0.05 deg, the elevator on its rate limit at most 1 % of the time after 1 s."""
+    return (meets_spec(figures) and figures["chatter_deg"] <= CHATTER_LIMIT
+            and figures["elevator_rate_limited_late_pct"] <= RATE_LIMITED_LIMIT)
+
+
+def system_of(case, system):
+    """The system ``case`` runs on: ``system``, or the pythonfmu one in its folder."""
+    return Path(system).with_name(PYTHONFMU_SYSTEM) if case.pythonfmu else Path(system)
+
+
+def run_all(system, table=None, workers=None):
+    """[(case, figures)] of ``table`` (default: :func:`cases`) on ``system``, in worker processes."""
+    table = cases() if table is None else table
+    # the longest first (a pythonfmu run costs some 50 native ones, then the most steps), so that no long
+    # run is left alone at the end
+    order = sorted(range(len(table)), key=lambda i: (not table[i].pythonfmu, -table[i].stop / table[i].step))
+    columns = zip(*[(system_of(c, system), c.parameters, c.step, c.algorithm, c.stop, c.windows)
+                    for c in (table[i] for i in order)])
+    # spawned workers: each loads its FMUs fresh, whatever the parent process has loaded
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        figures = dict(zip(order, pool.map(run_case, *columns)))
+    return [(case, figures[i]) for i, case in enumerate(table)]
+
+
+HEADER = ["group", "case", "system", "step, order", "windows: V, h from", "stop",
+          "max abs(V - V_d)", "max abs(h - h_d)", "max abs(alpha)", "max abs(delta_e)", "max delta_e rate",
+          "delta_e on rate limit: all, after 1 s", "delta_e on deflection limit", "throttle at 0 or 1",
+          "chatter, t >= 20 s", "passed"]
+
+
+def _figure(value, unit):
+    """Three significant digits, so that every printed figure is within 0.5 % of the measured one."""
+    return f"{value:.3g} {unit}"
+
+
+def row(case, figures, system_name):
+    cells = [case.group, case.name, PYTHONFMU_SYSTEM if case.pythonfmu else system_name,
+             f"{case.step * 1e3:g} ms, {case.algorithm}", f"{case.windows[0]:g} s, {case.windows[1]:g} s",
+             f"{case.stop:g} s"]
+    if "skipped" in figures or "failure" in figures:
+        reason = figures.get("skipped") or figures["failure"]
+        return cells + ["-"] * (len(HEADER) - len(cells) - 1) + [
+            f"skipped: {reason}" if "skipped" in figures else f"no: {reason.replace('|', '/')}"]
+    f = figures
+    return cells + [
+        _figure(f["velocity_error"], "ft/s"), _figure(f["altitude_error"], "ft"), _figure(f["max_alpha_deg"], "deg"),
+        _figure(f["max_elevator_deg"], "deg"), _figure(f["max_elevator_rate_deg_s"], "deg/s"),
+        f"{f['elevator_rate_limited_pct']:.3g} %, {f['elevator_rate_limited_late_pct']:.3g} %",
+        _figure(f["elevator_deflection_limited_pct"], "%"), _figure(f["throttle_limited_pct"], "%"),
+        _figure(f["chatter_deg"], "deg"), "yes" if f["passed"] else "no"]
+
+
+def table(results, system_name):
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    lines += ["| " + " | ".join(row(case, figures, system_name)) + " |" for case, figures in results]
+    return "\n".join(lines)
+
+
+def summary(results):
+    ran = [f for _, f in results if "skipped" not in f]
+    return (f"{sum(f.get('passed', False) for f in ran)} of {len(ran)} cases run pass; "
+            f"{sum('failure' in f for f in ran)} failed to run; {len(results) - len(ran)} skipped")
+
+
+def page(results, system, command):
+    """docs/field-cases.md: the table with a header saying how it was made."""
+    return "\n".join([
+        "# Field cases", "",
+        f"Generated by `{command}` (`hypersonic_cosim/closed_loop/field.py` defines each case, its windows",
+        "and its figures); `tests/test_field_cases.py` reruns every case and checks each figure here within",
+        "2 %: regenerate the page with the same command after a change of the controller or of a case.", "",
+        f"Every case runs through the master on `{Path(system).name}` (the native FMUs) but the sensor",
+        f"cases, which run on `{PYTHONFMU_SYSTEM}` (only the pythonfmu plant has sensor noise). The maneuvers",
+        "fly from every flight condition of the envelope grid that trims (Mach 10 at 120,000 ft does not), the",
+        "plant's trim and the reference's V_0, h_0 moved there, the controller unchanged. A step maneuver",
+        f"starts at {STEP_TIME:g} s and is judged from 10 s (V) and 15 s (h) after its command is within 1 % of",
+        "the step; the sines and the paper's maneuver from 20 s (V) and 25 s (h), the paper's windows; the",
+        f"fault from {FAULT_JUDGED_AFTER:g} s after it. The elevator figures are of `controller.delta_e` as the",
+        "master records it, the very value it sets on the plant's input `delta_e`. Passed: both errors under",
+        f"1 ft/s and 1 ft in their windows, the chatter at most {CHATTER_LIMIT:g} deg and the elevator on its",
+        "rate limit (a change of at least 100 deg/s times the step) at most "
+        f"{RATE_LIMITED_LIMIT:g} % of the time after the first second.",
+        "", summary(results) + ".", "", table(results, Path(system).name), ""])
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m hypersonic_cosim.closed_loop.field",
+                                     description="Run the field cases and print their Markdown table.")
+    parser.add_argument("system", nargs="?", default=SYSTEM, help=f"the SSP system (default {SYSTEM})")
+    parser.add_argument("--markdown", metavar="PATH", help="also write the table's page there "
+                                                            "(docs/field-cases.md)")
+    args = parser.parse_args(argv)
+    results = run_all(args.system)
+    print(table(results, Path(args.system).name))
+    print("\n" + summary(results))
+    if args.markdown:
+        # the command names the system only where it is not a copy of the default one (a build elsewhere)
+        named = [] if Path(args.system).name == Path(SYSTEM).name else [args.system]
+        command = " ".join(["python -m hypersonic_cosim.closed_loop.field", *named, "--markdown", args.markdown])
+        Path(args.markdown).write_text(page(results, args.system, command), encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
