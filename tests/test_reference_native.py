@@ -175,9 +175,10 @@ def test_the_dll_under_wine_gives_the_linux_builds_results(native_fmu, tmp_path)
 INVALID = [{"prefilter_bandwidth": 0.0}, {"prefilter_order": 2}, {"V_0": math.nan}, {"altitude_frequency": -math.inf},
            {"altitude_step": math.nan}, {"altitude_step_time": math.inf}, {"altitude_prefilter_bandwidth": -0.25},
            {"altitude_prefilter_order": 3}]
-#: the ERROR lines an FMU logs when initialization refuses each parameter set of INVALID, as JSON on stdout; run in
-#: a process of its own for the pythonfmu FMU: a refused pythonfmu initialization (pythonfmu's "Fatal py exception"
-#: path) leaves the interpreter's heap damaged, and a later garbage collection of the test process crashes on it
+#: the ERROR lines an FMU logs when initialization refuses each parameter set of a JSON list, as JSON on stdout; one
+#: process per parameter set for the pythonfmu FMU: a refused pythonfmu initialization (pythonfmu's "Fatal py
+#: exception" path) leaves the interpreter's heap damaged, and a later refusal or garbage collection in the same
+#: process may crash on it (measured: 8 refusals in one process, a segmentation fault at the end)
 _ERROR_LINES = """
 import json, math, sys
 sys.path.insert(0, sys.argv[2])
@@ -196,10 +197,13 @@ print(json.dumps(lines))
 
 
 def _error_lines(fmu_path):
-    done = subprocess.run([sys.executable, "-c", _ERROR_LINES, str(fmu_path), str(Path(__file__).parent),
-                           json.dumps(INVALID)], capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr[-2000:]
-    return json.loads(done.stdout)
+    lines = []
+    for parameters in INVALID:
+        done = subprocess.run([sys.executable, "-c", _ERROR_LINES, str(fmu_path), str(Path(__file__).parent),
+                               json.dumps([parameters])], capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        lines += json.loads(done.stdout)
+    return lines
 
 
 def test_invalid_parameters_are_refused_with_the_python_generators_message(native_fmu, python_fmu):
