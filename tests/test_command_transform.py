@@ -176,8 +176,9 @@ def test_without_the_transform_the_loop_chatters_where_with_it_it_is_clean():
     Measured over steps of 1 to 50 ms: without T clean up to 7 ms (2.5 N; outside the residual set at every step,
     0.044 m at 1 ms: the weak direction of B, lambda_min = 0.078 1/kg, is slow), 20 N from 8 ms; with T 0.024 N at
     1 ms, 0.66 N at 20 ms, 1.9 N at 40 ms, inside up to 50 ms (0.042 m): the step rule's q* is 2 / lambda_max of
-    the gain the law sees, 1 with T against 4.3 / b without (docs/derivation.md, sections 13 and 14)."""
-    record = description().parameters()
+    the gain the law sees, 1 with T against 4.3 / b without (docs/derivation.md, sections 13 and 14). Phi as
+    designed at every step (max_step = the step: the controller would widen it beyond)."""
+    record = replace(description().parameters(), max_step=10e-3)
     chatter, errors = judged(fly(untransformed(record), 10e-3, 30.0)[0], 10e-3)
     assert chatter == 20.0  # from one limit to the other
     assert (errors >= 0.9 * np.array([0.168, 0.837])).all()

@@ -10,8 +10,8 @@ from hypersonic_cosim.master import CoSimulation
 def test_the_controller_evaluates_its_input_terms_once_per_step(built_fmus, monkeypatch, algorithm):
     """pythonfmu runs the controller FMU's own package (``fmu_controller``, unpacked) in this process, so once it
     is loaded the core's methods can be counted in place. A Jacobi master reads the outputs before it sets the
-    next inputs: the surfaces and Gaussians of the unchanged inputs are reused, only the weights' part of the
-    law is recomputed."""
+    next inputs: they hold the command the step committed, so nothing is recomputed there; one evaluation of
+    the input terms and of the law per step in either order."""
     counts = {"input_terms": 0, "law": 0}
     system = next(iter(built_fmus.values())).with_name("HypersonicLoop.ssp")
     with CoSimulation(system, stop_time=1.0, algorithm=algorithm) as sim:
@@ -27,4 +27,4 @@ def test_the_controller_evaluates_its_input_terms_once_per_step(built_fmus, monk
         start = dict(counts)
         sim.step(500)
     assert counts["input_terms"] - start["input_terms"] == 500
-    assert counts["law"] - start["law"] == {"gauss-seidel": 500, "jacobi": 1000}[algorithm]
+    assert counts["law"] - start["law"] == 500

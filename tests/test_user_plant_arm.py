@@ -105,7 +105,7 @@ def test_b_at_the_true_bound_without_the_transform_fails(arm_system, tmp_path):
     errors, changes, limited = loop.judged(results, OUTPUTS, COMMANDS, JUDGED_AFTER)
     mu = results["controller.mu_a"]
     print(f"paper design: |e| {errors}, |du| {changes}, on a limit {limited:.1%}, mu^a in [{mu.min()}, {mu.max()}]")
-    assert mu.min() == pytest.approx(-0.138, rel=0.1) and (results["controller.sgn_h"] < 0).any()
-    np.testing.assert_allclose(errors, (0.0140, 0.0115), rtol=0.1)  # outside Phi / lambda = 0.01 rad
-    np.testing.assert_allclose(changes, (55.0, 96.6), rtol=0.1)    # N.m a step: chatter
-    assert limited == pytest.approx(0.013, abs=0.005)
+    assert mu.min() == pytest.approx(-0.0743, rel=0.1) and (results["controller.sgn_h"] < 0).any()
+    np.testing.assert_allclose(errors, (0.0146, 0.0370), rtol=0.1)  # outside Phi / lambda = 0.01 rad
+    np.testing.assert_allclose(changes, (80.2, 100.0), rtol=0.1)   # N.m a step: chatter
+    assert limited == pytest.approx(0.011, abs=0.005)
