@@ -102,8 +102,9 @@ class ControllerSlave(TableSlave):
         """Outputs from the current inputs; on invalid inputs keep the last valid outputs and remember why.
 
         After a step the outputs hold the committed command until an input is set. A step at unchanged
-        inputs (a host that sets none between steps) evaluates them again with the new weights: only
-        those changed, the surfaces and Gaussians of the same inputs are reused.
+        inputs (a host that sets none between steps) evaluates them again, surfaces included: they
+        depend on the core's state too (the filters' y^, the blend's clock, the protection's last
+        excess).
         """
         if self._signals is not None or self._held:
             return
@@ -138,7 +139,7 @@ class ControllerSlave(TableSlave):
             self.warn(_beyond_max_step("the host's communication step", step_size, self._core.params))
         self._core.advance(self._signals, step_size)
         self._started = True  # the operating point of the first step stays
-        self._signals = None  # the new weights change the law at the same inputs (their terms stay) ...
+        self._terms = self._signals = None  # the new state changes the terms and the law at the same inputs ...
         self._held = True     # ... but the outputs hold the committed command until the inputs change
         return True
 

@@ -17,6 +17,7 @@ Vectors are tuples of floats: the controller's vectors hold 2 to a few dozen
 entries, where numpy's per-call cost exceeds the arithmetic.
 """
 import math
+from operator import sub, truediv
 from typing import NamedTuple
 
 from .adaptation import f_weight_factor, mu_weight_factor, weight_rates
@@ -25,8 +26,17 @@ from .differentiator import Differentiator
 from .errors import InvalidInputError
 from .network import GaussianBasis
 from .parameters import ControllerParameters
-from .reductions import dot, matvec, norm, quadratic_form
-from .surfaces import integral_known_term, integral_surface, known_term, sliding_surface, tracking_errors
+from .reductions import dot, fsum, matvec, norm, quadratic_form
+from .surfaces import (
+    blend_coefficients,
+    blend_derivatives,
+    dead_zone,
+    integral_known_term,
+    integral_surface,
+    known_term,
+    sliding_surface,
+    tracking_errors,
+)
 from .switching import HysteresisSign, rho_switch, sliding_direction
 
 
@@ -42,6 +52,7 @@ class InputTerms(NamedTuple):
     g_f: tuple             #: f basis at the network input (N_f,)
     g_mu: tuple            #: mu basis at the network input (N_mu,)
     samples: tuple = ()    #: the measured outputs y_i, the differentiators' next samples (measurement = 1)
+    excess: float = 0.0    #: dz(x) of the protected network input: its excess over the protection limit
 
 
 class Signals(NamedTuple):
@@ -81,6 +92,8 @@ class AdaptiveSlidingController:
         self.params = params.check()
         p = params
         self._centre(p.network_centre)
+        #: (network input k, output i) pairs whose normalisation centres on y_d,i at every evaluation
+        self._following = tuple((k, int(i) - 1) for k, i in enumerate(p.centre_reference) if i)
         self.theta_f = ((0.0,) * self.f_basis.size,) * p.outputs
         self.theta_mu = (0.0,) * self.mu_basis.size
         self.hysteresis = HysteresisSign(p.delta_mu, p.hysteresis_initial)
@@ -99,6 +112,14 @@ class AdaptiveSlidingController:
         extra = p.differentiator_extra_order
         self.differentiators = tuple(Differentiator(r - 1 + extra, L) if r - 1 + extra > 0 else None
                                      for r, L in zip(p.relative_degrees, p.lipschitz)) if p.measurement else ()
+        #: with output_filter (and the derivatives supplied): the complementary filters' y^_i, None before a step
+        self._filtering = any(p.output_filter) and not p.measurement
+        self.filtered = None
+        self.elapsed = 0.0  #: the time since the first step [s]: the blend's clock
+        self._blending = any(p.blend_rate)
+        #: per output, the blend's coefficients (blend_coefficients), fixed at the first step; None before it
+        self.blend = None
+        self.previous_excess = None  #: dz(x) of the protected input at the last committed step, or None
 
     def _fit_boundary_layer(self):
         """Phi in use: the design's Phi up to max_step, beyond it Phi last_step / max_step, so that the step
@@ -144,6 +165,11 @@ class AdaptiveSlidingController:
 
     def _surfaces(self, outputs, references):
         errors, S, v = [], [], []
+        if self._filtering and self.filtered is not None:  # y_i -> y^_i, the derivatives as supplied
+            for i in range(len(outputs)):
+                _check_finite(f"y{i + 1}", outputs[i][:1])  # the measurement the filter takes in next
+            outputs = [(y_hat, *y[1:]) if kappa else y
+                       for y, y_hat, kappa in zip(outputs, self.filtered, self.params.output_filter)]
         if self.differentiators:
             for i in range(len(outputs)):
                 _check_finite(f"y{i + 1}", outputs[i][:1])
@@ -157,19 +183,48 @@ class AdaptiveSlidingController:
             _check_finite(f"y_d{i + 1}", commanded)
             e = tracking_errors(measured, commanded)
             errors.append(e)
+            top = commanded[r]
+            a = self.params.blend_rate[i] if self._blending else 0.0
+            if a:  # S on e - p, v with y_d^(r) + p^(r) (docs/derivation.md, section 15)
+                if self.blend is None:  # before the first step p passes through the errors: S = 0 exactly
+                    blend = (*e, blend_derivatives(blend_coefficients(e, a), a, 0.0)[r])
+                else:
+                    blend = blend_derivatives(self.blend[i], a, self.elapsed)
+                e, top = tuple(x - y for x, y in zip(e, blend)), top + blend[r]
             S.append(sliding_surface(e, lam))
-            v.append(known_term(e, commanded[r], lam))
+            v.append(known_term(e, top, lam))
         return tuple(errors), tuple(S), tuple(v)
 
     def input_terms(self, outputs, references, network_input):
         """Errors, surfaces, known terms and the Gaussians at these inputs (checked: finite, sized)."""
         errors, S, v = self._surfaces(outputs, references)
         _check_finite("network_input", network_input)
-        z = self.f_basis.normalise(network_input)  # both networks share the normalisation
+        p, excess = self.params, 0.0
+        if p.protection_gain:  # S_i + k dz(x), v_i + k d/dt dz(x) by a backward difference (section 16)
+            i, k = p.protected_output - 1, p.protection_gain
+            excess = dead_zone(float(network_input[p.protected_input - 1]), p.protection_limit)
+            rate = 0.0 if self.previous_excess is None else (excess - self.previous_excess) / self.last_step
+            S = (*S[:i], S[i] + k * excess, *S[i + 1:])
+            v = (*v[:i], v[i] + k * rate, *v[i + 1:])
+        z = self._normalised(network_input, references)  # both networks share the normalisation
         S_norm = norm(S)
-        samples = tuple(float(y[0]) for y in outputs) if self.differentiators else ()
+        if self._filtering:  # what the filters take in over the step: (y_i, y_i', ..., y_i^(r_i - 1))
+            samples = tuple(tuple(float(x) for x in y) for y in outputs)
+        else:
+            samples = tuple(float(y[0]) for y in outputs) if self.differentiators else ()
         return InputTerms(errors, S, S_norm, sliding_direction(S, S_norm), v, norm(v), self.f_basis.at_normalised(z),
-                          self.mu_basis.at_normalised(z), samples)
+                          self.mu_basis.at_normalised(z), samples, excess)
+
+    def _normalised(self, network_input, references):
+        """z = (x - centre) / scale, the centre of each input marked in ``centre_reference`` the reference
+        y_d,i now: the networks follow the flight, so what they learned stays where the vehicle is flown
+        whatever the maneuver's size (docs/derivation.md, section 9)."""
+        if not self._following:
+            return self.f_basis.normalise(network_input)
+        centre = list(self.network_centre)
+        for k, i in self._following:
+            centre[k] = float(references[i][0])
+        return tuple(map(truediv, map(sub, network_input, centre), self.f_basis.scale))
 
     # -- the law ----------------------------------------------------------
     def _effort(self, terms, f_a, mu_a, sign):
@@ -278,10 +333,16 @@ class AdaptiveSlidingController:
         that does not grow with the number of Gaussians (docs/derivation.md, section 7).
         """
         self.hysteresis.value = signals.sign
+        if self._blending and self.blend is None:  # the blend starts at the first step's errors
+            self.blend = tuple(blend_coefficients(e, a) for e, a in zip(signals.terms.errors, self.params.blend_rate))
+        self.elapsed += dt
+        self.previous_excess = signals.terms.excess
         self.previous_command = signals.u
         for d, y in zip(self.differentiators, signals.terms.samples):  # measurement = 1: the samples of t_k
             if d is not None:
                 d.step(y, dt)
+        if self._filtering:
+            self.filtered = self._filter_step(signals.terms.samples, dt)
         p = self.params
         if self._integrating and not signals.limited:  # the integral runs in the dead zone too, not when limited
             self.integral = tuple(i + dt * s for i, s in zip(self.integral, signals.terms.S))
@@ -311,6 +372,18 @@ class AdaptiveSlidingController:
         self.theta_f = tuple(tuple(w + dt * c * g for w, g in zip(row, g_f)) for row, c in zip(self.theta_f, f_factors))
         self.theta_mu = tuple(w + s * g for w, g in zip(self.theta_mu, g_mu))
 
+    def _filter_step(self, samples, dt):
+        """y^(k+1) = y^(k) + sum_(j=1)^(r-1) dt^j/j! y^(j)(k) + kappa dt (y(k) - y^(k)) per filtered output
+        (y^ starts at the first sample): the supplied derivatives carry y^ over the step, so an exact y passes
+        with no lag, and the measured y only corrects y^'s drift, its noise through kappa / (s + kappa)
+        (docs/derivation.md, section 12)."""
+        previous = self.filtered or tuple(y[0] for y in samples)
+        stepped = []
+        for y, y_hat, kappa in zip(samples, previous, self.params.output_filter):
+            taylor = fsum([dt ** j / math.factorial(j) * y[j] for j in range(1, len(y))])
+            stepped.append(y_hat + taylor + kappa * dt * (y[0] - y_hat) if kappa else y[0])
+        return tuple(stepped)
+
     # -- state ------------------------------------------------------------
     def set_weights(self, theta_f, theta_mu):
         """Set the weights from any nested sequences of numbers (m x N_f and N_mu)."""
@@ -326,7 +399,10 @@ class AdaptiveSlidingController:
                 "hysteresis": self.hysteresis.value, "centre": list(self.network_centre),
                 "previous_command": None if self.previous_command is None else list(self.previous_command),
                 "last_step": self.last_step, "integral": list(self.integral),
-                "differentiators": [None if d is None or d.z is None else list(d.z) for d in self.differentiators]}
+                "differentiators": [None if d is None or d.z is None else list(d.z) for d in self.differentiators],
+                "filtered": None if self.filtered is None else list(self.filtered), "elapsed": self.elapsed,
+                "blend": None if self.blend is None else [list(c) for c in self.blend],
+                "previous_excess": self.previous_excess}
 
     def set_state(self, state):
         self._centre(state["centre"])
@@ -340,3 +416,10 @@ class AdaptiveSlidingController:
         for d, z in zip(self.differentiators, state["differentiators"]):
             if d is not None:
                 d.z = None if z is None else tuple(float(x) for x in z)
+        filtered = state["filtered"]
+        self.filtered = None if filtered is None else tuple(float(y) for y in filtered)
+        self.elapsed = float(state["elapsed"])
+        blend = state["blend"]
+        self.blend = None if blend is None else tuple(tuple(float(x) for x in c) for c in blend)
+        excess = state["previous_excess"]
+        self.previous_excess = None if excess is None else float(excess)

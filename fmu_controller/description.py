@@ -23,10 +23,11 @@ from .parameters import ControllerParameters
 
 DESCRIPTIONS = Path(__file__).resolve().parent / "descriptions"
 #: [design] keys that take one value per output
-PER_OUTPUT = {"lambda": "bandwidths", "k_f": "k_f", "k_I": "k_I", "L": "lipschitz"}
+PER_OUTPUT = {"lambda": "bandwidths", "k_f": "k_f", "k_I": "k_I", "L": "lipschitz",
+              "filter_crossover": "output_filter", "blend_rate": "blend_rate"}
 #: [design] keys that may be left out, and their defaults (per output for the per-output keys); L = 0: not set
-OPTIONAL_DESIGN = {"k_I": 0.0, "L": 0.0, "first_step": 1e-3, "max_step": 1e-3, "measurement": 0,
-                   "differentiator_extra_order": 0}
+OPTIONAL_DESIGN = {"k_I": 0.0, "L": 0.0, "filter_crossover": 0.0, "blend_rate": 0.0, "first_step": 1e-3,
+                   "max_step": 1e-3, "measurement": 0, "differentiator_extra_order": 0}
 #: [design] keys that take one number
 SCALARS = ("k_pd", "sigma_v", "sigma_f", "sigma_mu", "delta_mu", "Delta", "b", "eps_mu", "Phi", "k_mu",
            "mu_initial", "f_width", "mu_width", "hysteresis_initial", "first_step", "max_step", "measurement",
@@ -71,6 +72,18 @@ class NetworkInput:
     f_nodes: int
     mu_nodes: int
     centre_at_start: bool   #: centre instead on the input's value at initialization (the operating point)
+    centre_on_reference: bool = False  #: centre on the reference of the output of the same name, at every evaluation
+
+
+@dataclass(frozen=True)
+class Protection:
+    """Envelope protection (docs/derivation.md, section 16): keep network input ``input`` within +-``limit``
+    by the term ``gain`` dz(x) in output ``output``'s surface."""
+
+    input: str              #: a network input's name
+    output: str             #: an output's name
+    limit: float            #: [units of the input]
+    gain: float             #: [units of the output's surface per unit of the input]
 
 
 @dataclass(frozen=True)
@@ -83,6 +96,12 @@ class ControllerDescription:
     design: dict
     source: str = "<description>"
     units: dict = field(default_factory=dict)  #: the declared units {atom: BaseUnit}
+    protection: Protection = None  #: the envelope protection of the [protection] table, or None
+
+    def centre_references(self):
+        """Per network input, the number (from 1) of the output whose reference its centre follows, or 0."""
+        number = {o.name: i + 1 for i, o in enumerate(self.outputs)}
+        return tuple(number[n.name] if n.centre_on_reference else 0 for n in self.network_inputs)
 
     def parameters(self):
         """The core's :class:`ControllerParameters` (unchecked: ``check()`` applies the theorem's conditions)."""
@@ -98,7 +117,13 @@ class ControllerDescription:
                       mu_nodes=tuple(n.mu_nodes for n in self.network_inputs),
                       network_centre=tuple(n.centre for n in self.network_inputs),
                       network_scale=tuple(n.half_width for n in self.network_inputs),
-                      centre_at_start=tuple(int(n.centre_at_start) for n in self.network_inputs))
+                      centre_at_start=tuple(int(n.centre_at_start) for n in self.network_inputs),
+                      centre_reference=self.centre_references())
+        if self.protection is not None:
+            guard = self.protection
+            values.update(protected_input=1 + [n.name for n in self.network_inputs].index(guard.input),
+                          protected_output=1 + [o.name for o in self.outputs].index(guard.output),
+                          protection_limit=guard.limit, protection_gain=guard.gain)
         return ControllerParameters(**values)
 
 
@@ -202,6 +227,7 @@ def parse_description(data, source="<description>"):
     # [plant]: what is known of the plant, read by ``hypersonic-cosim design`` (hypersonic_cosim.design); the
     # controller itself does not depend on it
     r.table(data, "", ("model_name", "description", "outputs", "commands", "network_inputs", "design", "units",
+                       "protection",
                       "plant"),
             ("model_name", "outputs", "commands", "network_inputs", "design"))
     model_name = r.text(data, "model_name", "", identifier=True)
@@ -232,10 +258,14 @@ def parse_description(data, source="<description>"):
     network = []
     for where, entry in r.entries(data, "network_inputs"):
         r.table(entry, where, ("name", "unit", "description", "centre", "half_width", "f_nodes", "mu_nodes",
-                               "centre_at_start"), ("name", "unit", "centre", "half_width"))
-        at_start = entry.get("centre_at_start", False)
-        if not isinstance(at_start, bool):
-            r.fail(f"{where}.centre_at_start", f"{at_start!r} must be true or false")
+                               "centre_at_start", "centre_on_reference"), ("name", "unit", "centre", "half_width"))
+        at_start, on_reference = entry.get("centre_at_start", False), entry.get("centre_on_reference", False)
+        for key, flag in (("centre_at_start", at_start), ("centre_on_reference", on_reference)):
+            if not isinstance(flag, bool):
+                r.fail(f"{where}.{key}", f"{flag!r} must be true or false")
+        if on_reference and entry["name"] not in {o.name for o in outputs}:
+            r.fail(f"{where}.centre_on_reference", f"{entry['name']!r} is no output: only an output's network "
+                                                   f"input has a reference to follow")
         half_width = r.number(entry["half_width"], f"{where}.half_width")
         if not half_width > 0:
             r.fail(f"{where}.half_width", f"{half_width!r} must be > 0")
@@ -243,7 +273,8 @@ def parse_description(data, source="<description>"):
                                     entry.get("description", entry["name"]),
                                     r.number(entry["centre"], f"{where}.centre"), half_width,
                                     r.integer(entry.get("f_nodes", 1), f"{where}.f_nodes", 1),
-                                    r.integer(entry.get("mu_nodes", 1), f"{where}.mu_nodes", 1), at_start))
+                                    r.integer(entry.get("mu_nodes", 1), f"{where}.mu_nodes", 1), at_start,
+                                    on_reference))
     _unique(r, [(f"outputs[{k + 1}].name", o.name) for k, o in enumerate(outputs)]
             + [(f"commands[{k + 1}].name", c.name) for k, c in enumerate(commands)], "outputs and commands")
     _unique(r, [(f"network_inputs[{k + 1}].name", n.name) for k, n in enumerate(network)], "network inputs")
@@ -274,10 +305,22 @@ def parse_description(data, source="<description>"):
     for j, row in enumerate(transform):
         for i, value in enumerate(row):
             r.number(value, f"design.command_transform[{j + 1}][{i + 1}]")
+    protection = None
+    if "protection" in data:
+        entry = r.table(data["protection"], "protection", ("input", "output", "limit", "gain"),
+                        ("input", "output", "limit", "gain"))
+        if entry["input"] not in {n.name for n in network}:
+            r.fail("protection.input", f"{entry['input']!r} is no network input")
+        if entry["output"] not in {o.name for o in outputs}:
+            r.fail("protection.output", f"{entry['output']!r} is no output")
+        limit, gain = r.number(entry["limit"], "protection.limit"), r.number(entry["gain"], "protection.gain")
+        if not (limit > 0 and gain > 0):
+            r.fail("protection", f"limit = {limit!r} and gain = {gain!r} must be > 0")
+        protection = Protection(entry["input"], entry["output"], limit, gain)
     text = data.get("description", f"Robust adaptive sliding controller (Xu & Mirmirani 2001) for "
                                    f"{', '.join(o.name for o in outputs)}")
     return ControllerDescription(model_name, text, tuple(outputs), tuple(commands), tuple(network), dict(design),
-                                 source, declared)
+                                 source, declared, protection)
 
 
 def load_description(path):

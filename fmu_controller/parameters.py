@@ -54,6 +54,9 @@ class ControllerParameters:
     hysteresis_initial: int = 1  #: sgn_h before the first evaluation (+1 or -1)
     #: per network input, 1: centre its normalisation on its value at the start (the operating point)
     centre_at_start: tuple = ()
+    #: per network input, i >= 1: centre its normalisation on output i's reference y_d,i at every evaluation
+    #: (the networks follow the flight; before centre_at_start); 0: as centre_at_start says. () for all 0
+    centre_reference: tuple = ()
     command_min: tuple = ()     #: per command, the actuator's range [units of the command]; () for none
     command_max: tuple = ()
     command_rate: tuple = ()    #: per command, largest |du/dt| [units of the command per s]; 0 for none
@@ -71,6 +74,19 @@ class ControllerParameters:
     #: the differentiators' order: r_i - 1 + this (0: Levant's minimal order; 1: one higher, filtering the top
     #: estimate's chatter; docs/derivation.md section 12). Fixed when the FMU is exported (it sets L's unit).
     differentiator_extra_order: int = 0
+    #: per output, used with measurement = 0: the crossover kappa_i of a complementary filter on the measured y_i
+    #: with its supplied derivatives [1/s]: y^(k+1) = y^(k) + sum_j h^j/j! y^(j)(k) + kappa_i h (y(k) - y^(k)), the law
+    #: taking y^ for y_i (docs/derivation.md section 12); 0 (or ()): y_i as measured, the paper's law
+    output_filter: tuple = ()
+    #: per output, the rate a_i of the blend p_i, (d/dt + a_i)^(r_i) p_i = 0 through the first step's errors: the
+    #: surfaces start at zero (docs/derivation.md section 15) [1/s]; 0 (or ()): the paper's surfaces
+    blend_rate: tuple = ()
+    #: envelope protection (section 16): network input protected_input (from 1; 0: none) kept within
+    #: +-protection_limit by the term protection_gain dz(x) in output protected_output's surface (from 1)
+    protected_input: int = 0
+    protected_output: int = 0
+    protection_limit: float = 0.0   #: where the dead zone dz starts [units of the input]
+    protection_gain: float = 0.0    #: [units of S_i per unit of the input]; 0: no protection
 
     @property
     def outputs(self):
@@ -138,6 +154,10 @@ class ControllerParameters:
                                      or not all(flag in (0, 1) for flag in self.centre_at_start)):
             raise InvalidParameterError(f"centre_at_start = {self.centre_at_start!r} must hold {dimension} values "
                                         f"0 or 1")
+        if self.centre_reference and (len(self.centre_reference) != dimension
+                                      or not all(i in range(m + 1) for i in self.centre_reference)):
+            raise InvalidParameterError(f"centre_reference = {self.centre_reference!r} must hold {dimension} "
+                                        f"output numbers in 0..{m} (0: no reference followed)")
         if self.differentiator_extra_order not in (0, 1):
             raise InvalidParameterError(f"differentiator_extra_order = {self.differentiator_extra_order!r} must be "
                                         f"0 or 1")
@@ -152,6 +172,16 @@ class ControllerParameters:
             if top > MAX_DIFFERENTIATOR_ORDER:
                 raise InvalidParameterError(f"relative_degrees = {self.relative_degrees!r}: measurement = 1 needs a "
                                             f"differentiator of order {top}, at most {MAX_DIFFERENTIATOR_ORDER}")
+        if self.output_filter and (len(self.output_filter) != m or not all(k >= 0 for k in self.output_filter)):
+            raise InvalidParameterError(f"output_filter = {self.output_filter!r} must hold {m} values >= 0 [1/s]")
+        if self.blend_rate and (len(self.blend_rate) != m or not all(a >= 0 for a in self.blend_rate)):
+            raise InvalidParameterError(f"blend_rate = {self.blend_rate!r} must hold {m} values >= 0 [1/s]")
+        if self.protection_gain and not (self.protection_gain > 0 and self.protection_limit > 0 and
+                                         1 <= self.protected_output <= m and 1 <= self.protected_input <= dimension):
+            raise InvalidParameterError(f"protection_gain = {self.protection_gain!r} needs protection_gain > 0, "
+                                        f"protection_limit > 0 (is {self.protection_limit!r}), protected_output in "
+                                        f"1..{m} (is {self.protected_output!r}) and protected_input in 1..{dimension} "
+                                        f"(is {self.protected_input!r})")
         if not all(s > 0 for s in self.network_scale):
             raise InvalidParameterError(f"network_scale = {self.network_scale!r} must be > 0")
         if self.hysteresis_initial not in (1, -1):

@@ -155,7 +155,13 @@ def controller_table(description):
                                          f"k_I int S dt (0: the paper's law)"),
                           "L": (per_second(o.unit, o.relative_degree + extra), f"Lipschitz constant L >= sup "
                                 f"|{o.name}^({o.relative_degree + extra})| of the {o.name} differentiator (order "
-                                f"{o.relative_degree - 1 + extra}; used with measurement = 1, > 0 there)")}[key]
+                                f"{o.relative_degree - 1 + extra}; used with measurement = 1, > 0 there)"),
+                          "filter_crossover": ("1/s", f"Crossover kappa of the complementary filter on the measured "
+                                               f"{o.name} with its supplied derivatives (measurement = 0; 0: "
+                                               f"{o.name} as measured, the paper's law)"),
+                          "blend_rate": ("1/s", f"Rate a of the blend p, (d/dt + a)^{o.relative_degree} p = 0 "
+                                         f"through the first step's {o.name} errors: the {o.name} surface on e - p "
+                                         f"starts at zero (0: the paper's surface)")}[key]
             parameters.append(parameter(f"{key}_{o.name}", unit, text, float(design[key][i]), (field, i)))
     scalar_rows = (
         ("k_pd", "1/s", "PD gain k_PD (> 0)"),
@@ -176,6 +182,16 @@ def controller_table(description):
     for name, unit, text in scalar_rows:
         parameters.append(parameter(name, unit, text, float(design[name]), (name, None),
                                     None if name == "mu_initial" else 0.0))
+    guard = description.protection
+    if guard is not None:  # the protected input and output are fixed at export: they set these units
+        unit_in = next(n.unit for n in network if n.name == guard.input)
+        surface = surface_units[[o.name for o in outputs].index(guard.output)]
+        parameters.append(parameter("protection_limit", unit_in, f"Where the protection of {guard.input} starts: "
+                                    f"|{guard.input}| beyond it enters the {guard.output} surface (> 0)", guard.limit,
+                                    ("protection_limit", None)))
+        parameters.append(parameter("protection_gain", product((surface, 1), (unit_in, -1)), f"Gain of the "
+                                    f"protection of {guard.input} in the {guard.output} surface, S + gain "
+                                    f"dz({guard.input}) (0: none)", guard.gain, ("protection_gain", None)))
     for prefix, field, what in (("f_nodes", "f_nodes", "Grid points of the f networks along"),
                                 ("mu_nodes", "mu_nodes", "Grid points of the mu network along")):
         for k, n in enumerate(network):
@@ -191,6 +207,11 @@ def controller_table(description):
         parameters.append(parameter(f"net_centre_at_start[{k + 1}]", "1", f"1: centre the normalisation of {n.name} "
                                     f"on its value at initialization (the operating point), 0: on net_centre[{k + 1}]",
                                     int(n.centre_at_start), ("centre_at_start", k), 0, 1, "Integer"))
+    for k, (n, number) in enumerate(zip(network, description.centre_references())):
+        parameters.append(parameter(f"net_centre_reference[{k + 1}]", "1", f"i >= 1: centre the normalisation of "
+                                    f"{n.name} on output i's reference at every evaluation (the networks follow the "
+                                    f"flight); 0: as net_centre_at_start[{k + 1}] says", number,
+                                    ("centre_reference", k), 0, len(outputs), "Integer"))
     parameters.append(parameter("measurement", "1", "0: the measured outputs' derivatives are inputs; 1: only the "
                                 "outputs are measured, their derivatives estimated by Levant differentiators "
                                 "(the derivative inputs are then ignored)", design["measurement"],

@@ -2,7 +2,13 @@
 from dataclasses import replace
 
 from hypersonic_cosim.closed_loop.direct import run
-from hypersonic_cosim.closed_loop.report import OUTPUT_FEEDBACK, with_controller, with_integral, with_noise
+from hypersonic_cosim.closed_loop.report import (
+    OUTPUT_FEEDBACK,
+    PAPERS_LAW,
+    with_controller,
+    with_noise,
+    with_papers_law,
+)
 from hypersonic_cosim.closed_loop.scenario import Scenario, at_flight_condition
 from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
@@ -27,11 +33,11 @@ CASES = {
     "adaptive": (Scenario, "adaptive"),
     "known": (Scenario, "known"),
     "frozen": (Scenario, "frozen"),
-    "integral": (with_integral, "adaptive"),
+    "papers_law": (with_papers_law, "adaptive"),
     "perturbed": (_perturbed, "adaptive"),
     "mach12_100kft": (lambda: at_flight_condition(Scenario(), 12.0, 100_000.0), "adaptive"),
     "output_feedback": (lambda: with_controller(OUTPUT_FEEDBACK), "adaptive"),
-    "output_feedback_paper_law": (lambda: with_controller({"measurement": 1, "Phi": 20.0}), "adaptive"),
+    "output_feedback_paper_law": (lambda: with_controller({**PAPERS_LAW, "measurement": 1, "Phi": 20.0}), "adaptive"),
     "noisy": (with_noise, "adaptive"),
     "noisy_output_feedback": (lambda: with_noise(with_controller(OUTPUT_FEEDBACK)), "adaptive"),
 }

@@ -39,7 +39,7 @@ values = [0.0, 0.0, 0.2]
 [[dispersion]]
 variable = "plant.alpha_limit"
 distribution = "choice"
-values = [0.17453292519943295, 0.05]
+values = [0.17453292519943295, 0.04]
 """
 
 
@@ -149,15 +149,15 @@ def test_a_campaign_stores_every_run_and_its_verdict(small_campaign):
 
 def test_failing_runs_are_recorded_with_their_reason(small_campaign):
     """Seed 7: runs 2 (alpha + 0.2 rad at the start: refused at initialization, fatal under pythonfmu: the worker
-    loads the FMUs anew), 4 and 5 (alpha limit 0.05 rad: a step refused in flight) fail, with the FMU's reason."""
+    loads the FMUs anew), 4 and 5 (alpha limit 0.04 rad: a step refused in flight) fail, with the FMU's reason."""
     _, result, table, dispersions = small_campaign
     rows = table.to_pydict()
     failures = dict(zip(rows["index"], rows["failure"]))
     assert failures[2].startswith("initialization: plant at t = 0.0 s: ") and \
         "invalid parameters: initial state: alpha = 0.231" in failures[2]
     for index in (4, 5):
-        assert draw(dispersions, 7, index)["plant.alpha_limit"] == 0.05
-        assert failures[index].startswith("plant at t = ") and "is beyond the limit |alpha| <= 0.05 rad" in \
+        assert draw(dispersions, 7, index)["plant.alpha_limit"] == 0.04
+        assert failures[index].startswith("plant at t = ") and "is beyond the limit |alpha| <= 0.04 rad" in \
             failures[index], failures[index]
     assert [failures[i] for i in (0, 1, 3)] == ["", "", ""]
     assert sorted(i for i, _ in result["failed"]) == [2, 4, 5]
@@ -252,15 +252,17 @@ def test_verdict_counts_and_percentiles():
     assert result["percentiles"]["velocity_error"][-1] == 0.3 and result["worst"]["velocity_error"][0] == (1, 0.3)
 
 
-@pytest.mark.parametrize("index, metric, published", [(309, "velocity_error", 0.5654), (896, "altitude_error", 0.1361),
-                                                      (832, "lambda_min", 452.36)])
-def test_the_readmes_1000_run_campaign_worst_runs_reproduce_alone(system, index, metric, published):
+@pytest.mark.parametrize("index, metric, published, b_respected", [
+    (773, "velocity_error", 0.04341, True), (896, "altitude_error", 0.02400, True),
+    # the throttle reaches 1, the fit's kink: the gain along the run falls below b there (2 runs of 1000)
+    (1, "lambda_min", 65.61, False), (832, "lambda_min", 472.97, True)])
+def test_the_readmes_1000_run_campaign_worst_runs_reproduce_alone(system, index, metric, published, b_respected):
     """make campaign (seed 1, the default dispersions): its worst runs, each run alone through the master."""
     drawn = draw(load_dispersions(DEFAULT), 1, index)
     alone = simulate_ssp(system, stop_time=60.0, parameters=drawn, outputs=list(RECORDED))
     metrics = of_campaign_run(alone, drawn)
     assert metrics[metric] == pytest.approx(published, rel=5e-4)  # the README's four digits
-    assert metrics["meets_spec"] and metrics["clean"] and metrics["b_respected"]
+    assert metrics["meets_spec"] and metrics["clean"] and metrics["b_respected"] == b_respected
 
 
 def test_the_same_campaign_runs_on_an_existing_cluster_by_address(system, small_campaign, tmp_path):

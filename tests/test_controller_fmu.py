@@ -145,12 +145,13 @@ def test_fmu_state_restore_is_bit_identical(built_fmus):
     scenario = Scenario()
     plant, (velocity, altitude) = _loop_parts(scenario)
     first = loop_inputs(plant, 0.0, velocity, altitude)
-    first["V_d"] += 10.0  # ||S|| outside the dead zone: the weights move
     # no plant moves the elevator here: without its rate limit the commands stay unlimited and adaptation runs
     with Slave(built_fmus["AdaptiveSlidingController.fmu"], parameters={"delta_e_rate_limit": 0.0}) as fmu:
         fmu.set(first)
         fmu.initialize()
-        for k in range(50):
+        fmu.fmu.doStep(0.0, STEP)  # the blend starts at these errors (its state, the filters' too, then saved)
+        fmu.set({"V_d": first["V_d"] + 10.0})  # ||S|| outside the dead zone: the weights move
+        for k in range(1, 50):
             fmu.fmu.doStep(k * STEP, STEP)
         saved = fmu.fmu.getFMUstate()
         serialized = fmu.fmu.serializeFMUstate(saved)

@@ -1,5 +1,6 @@
 """Each constituent of the controller against its equation in the paper (and docs/derivation.md)."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -193,6 +194,12 @@ def test_gaussian_basis_is_the_seeds_form():
     (dict(command_rate=(1.0, -1.0)), "command_rate = (1.0, -1.0) must be >= 0 (0: no rate limit)"),
     (dict(max_step=0.0), "max_step = 0.0 s must be > 0"),
     (dict(centre_at_start=(1, 0, 2, 0)), "centre_at_start = (1, 0, 2, 0) must hold 4 values 0 or 1"),
+    (dict(centre_reference=(1, 0, 3, 0)),
+     "centre_reference = (1, 0, 3, 0) must hold 4 output numbers in 0..2 (0: no reference followed)"),
+    (dict(output_filter=(0.3, -0.1)), "output_filter = (0.3, -0.1) must hold 2 values >= 0 [1/s]"),
+    (dict(output_filter=(0.3,)), "output_filter = (0.3,) must hold 2 values >= 0 [1/s]"),
+    (dict(centre_reference=(1, 2)), "centre_reference = (1, 2) must hold 4 output numbers in 0..2 (0: no reference "
+                                    "followed)"),
 ])
 def test_invalid_parameters_are_refused_with_reason(changes, reason):
     with pytest.raises(InvalidParameterError) as error:
@@ -293,3 +300,109 @@ def test_the_boundary_layer_widens_with_a_step_beyond_max_step_and_narrows_back(
     restored = AdaptiveSlidingController(p)
     restored.set_state(core.get_state())  # the width follows the step the state holds
     assert restored.Phi == core.Phi
+
+
+def test_a_centre_on_the_reference_follows_the_flight():
+    """With V and h centred on V_d and h_d (the default, docs/derivation.md section 9) the Gaussians of a vehicle
+    on its reference are those of the start wherever the flight has gone (+1,000 ft/s, +2,000 ft: Gaussians of
+    e^-78 and e^-35 of their peak with the start's centre); a reference that leads the vehicle by 100 ft/s moves
+    them as an offset of 100 ft/s from the start does."""
+    followed = winged_cone().parameters()
+    assert followed.centre_reference == (1, 0, 2, 0, 0, 0, 0)
+    fixed = replace(followed, centre_reference=())
+    trim = (15060.0, 0.0, 110000.0, 0.03, 0.0, 0.18, 0.0)
+
+    def basis(parameters, V, h, V_d, h_d):
+        core = AdaptiveSlidingController(parameters)
+        core.start_at(trim)
+        outputs, references = ((V, 0.0, 0.0), (h, 0.0, 0.0, 0.0)), ((V_d, 0.0, 0.0, 0.0), (h_d, 0.0, 0.0, 0.0, 0.0))
+        terms = core.input_terms(outputs, references, (V, *trim[1:2], h, *trim[3:]))
+        return terms.g_f + terms.g_mu
+
+    at_start = basis(followed, 15060.0, 110000.0, 15060.0, 110000.0)
+    assert basis(followed, 16060.0, 112000.0, 16060.0, 112000.0) == at_start
+    assert basis(fixed, 15060.0, 110000.0, 15060.0, 110000.0) == at_start
+    assert max(basis(fixed, 16060.0, 112000.0, 16060.0, 112000.0)) < 1e-15
+    assert basis(followed, 15060.0, 110000.0, 15160.0, 110000.0) == basis(fixed, 14960.0, 110000.0, 15060.0,
+                                                                           110000.0)
+
+
+def _filtered(kappa, altitudes, step):
+    """The complementary filter's h^(k+1) along ``altitudes`` (h and its first three derivatives at each t_k),
+    through the core's own step (the V channel held at rest)."""
+    core = AdaptiveSlidingController(replace(winged_cone().parameters(), output_filter=(kappa, kappa)))
+    estimates = []
+    for h in altitudes:
+        core.filtered = core._filter_step(((15060.0, 0.0, 0.0), tuple(h)), step)
+        estimates.append(core.filtered[1])
+    return np.array(estimates)
+
+
+def test_the_complementary_filter_passes_an_exact_signal_without_lag_and_its_noise_through_kappa():
+    """y^(k+1) = y^(k) + sum_j h^j/j! y^(j)(k) + kappa h (y(k) - y^(k)) (docs/derivation.md, section 12): a cubic
+    with its exact derivatives is carried exactly (the Taylor sum is exact to degree r - 1 = 3), whatever kappa;
+    white noise of sigma on y with zero derivatives leaves sigma sqrt(kappa h / (2 - kappa h)) (the first-order
+    recursion's stationary variance), and an offset decays as (1 - kappa h)^k."""
+    step = 1e-3
+    t = np.arange(3001) * step
+    cubic = np.column_stack([30.0 * t - 4.0 * t**2 + 0.5 * t**3, 30.0 - 8.0 * t + 1.5 * t**2, -8.0 + 3.0 * t,
+                             np.full_like(t, 3.0)])
+    for kappa in (0.3, 3.0):
+        assert np.abs(_filtered(kappa, cubic[:-1], step) - cubic[1:, 0]).max() < 1e-11
+    # kappa h = 0.03 (a 33-step time constant): 9,000 independent samples of the noise, its std within 1.5 %
+    kappa, sigma = 30.0, 2.0
+    noise = np.random.default_rng(7).normal(0.0, sigma, 300_000)
+    estimates = _filtered(kappa, [(n, 0.0, 0.0, 0.0) for n in noise], step)
+    expected = sigma * math.sqrt(kappa * step / (2 - kappa * step))  # 0.247 ft of 2 ft
+    assert np.std(estimates[1000:]) == pytest.approx(expected, rel=0.05)
+    kappa = 0.3
+    core = AdaptiveSlidingController(replace(winged_cone().parameters(), output_filter=(kappa, kappa)))
+    core.filtered = (15060.0, 1.0)  # y^ 1 ft above a measurement at rest at 0
+    for _ in range(1000):
+        core.filtered = core._filter_step(((15060.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)), step)
+    assert core.filtered[1] == pytest.approx((1 - kappa * step) ** 1000, rel=1e-12)
+
+
+@pytest.mark.parametrize("r, a", [(1, 0.7), (3, 0.7), (4, 0.7), (4, 2.5), (5, 0.1)])
+def test_the_blend_starts_at_the_errors_and_solves_its_equation(r, a):
+    """p = exp(-a t) sum_j c_j t^j through p^(n)(0) = e^(n)(0), n < r (docs/derivation.md, section 15): its
+    derivatives against central differences, (d/dt + a)^r p = sum_k C(r, k) a^(r-k) p^(k) = 0 at every t,
+    and p(t) -> 0."""
+    from hypersonic_cosim.fmu_controller.surfaces import blend_coefficients, blend_derivatives
+    initial = (3.0, -31.4, 2.5, 0.7, -4.0)[:r]
+    c = blend_coefficients(initial, a)
+    assert blend_derivatives(c, a, 0.0)[:r] == pytest.approx(initial, rel=1e-12, abs=1e-12)
+    for t in (0.0, 0.3, 1.7, 6.0):
+        p = blend_derivatives(c, a, t)
+        scale = max(abs(x) for x in p) + 1.0
+        assert abs(math.fsum(math.comb(r, k) * a ** (r - k) * p[k] for k in range(r + 1))) < 1e-12 * scale
+        if t > 0.0:
+            step = 1e-5
+            ahead, behind = blend_derivatives(c, a, t + step), blend_derivatives(c, a, t - step)
+            for n in range(r):
+                assert (ahead[n] - behind[n]) / (2 * step) == pytest.approx(p[n + 1], rel=1e-6, abs=1e-6 * scale)
+    assert abs(blend_derivatives(c, a, 200.0 / a)[0]) < 1e-30
+
+
+def test_the_blended_surfaces_start_at_zero_and_the_protection_enters_beyond_its_limit():
+    """With the blend the surfaces are 0 before the first step whatever the errors (the law of y_d + p, which
+    starts at the vehicle's state); beyond the protection limit S_h gains k dz(alpha) (section 16)."""
+    p = winged_cone().parameters()
+    assert p.blend_rate and p.protection_gain > 0
+    trim = (15060.0, 0.0, 110000.0, 0.03, 0.0, 0.18, 0.0)
+    outputs, references = ((15060.0, 0.0, 0.0), (110000.0, 0.0, 0.0, 0.0)), ((15110.0, 0.0, 0.0, 0.0),
+                                                                          (110000.0, 31.4, 0.0, -3.1, 0.0))
+    core = AdaptiveSlidingController(p)
+    core.start_at(trim)
+    blended = core.input_terms(outputs, references, trim)
+    assert max(abs(s) for s in blended.S) < 1e-9
+    plain = AdaptiveSlidingController(replace(p, blend_rate=(0.0, 0.0), protection_gain=0.0))
+    plain.start_at(trim)
+    assert min(abs(s) for s in plain.input_terms(outputs, references, trim).S) > 10.0
+    beyond = (15060.0, 0.0, 110000.0, p.protection_limit + 0.01, 0.0, 0.18, 0.0)
+    protected = AdaptiveSlidingController(replace(p, blend_rate=(0.0, 0.0)))
+    protected.start_at(beyond)
+    gained = protected.input_terms(outputs, references, beyond)
+    assert gained.excess == pytest.approx(0.01, rel=1e-12)
+    assert gained.S[1] - plain.input_terms(outputs, references, beyond).S[1] == pytest.approx(
+        p.protection_gain * 0.01, rel=1e-9)

@@ -7,8 +7,8 @@ the FMU inputs it saw and the FMU outputs it gave (u and every diagnostic); the 
 recorded inputs (by value reference, as an FMI layer holds them) and every output is compared with the
 Python's: within 1e-12 of each signal's largest magnitude (the issue's bound) and, on this platform, where
 both use the same libm, bit for bit (measured so; a regrouped sum fails it). Cases: the paper scenario over
-its 60 s, the integral option and the measurement mode over 10 s, the coupled masses, three outputs
-(r = 1, 2, 2), one output of relative degree 4 measured alone and a command transform u = T w (the
+its 60 s, the paper's law (the default's options off) and the measurement mode over 10 s, the coupled masses,
+three outputs (r = 1, 2, 2), one output of relative degree 4 measured alone and a command transform u = T w (the
 ill-conditioned plant of tests/test_command_transform.py). The core's state, a flat array of doubles,
 equals the Python core's state and is restored bit for bit; invalid parameters (a singular command transform
 among them) and non-finite inputs are refused with the Python core's messages.
@@ -28,7 +28,7 @@ from test_export import THREE_OUTPUTS, _rates, _references
 
 from hypersonic_cosim.builder.controller_c import write
 from hypersonic_cosim.closed_loop.direct import controller_inputs
-from hypersonic_cosim.closed_loop.report import INTEGRAL_OPTION, OUTPUT_FEEDBACK
+from hypersonic_cosim.closed_loop.report import OUTPUT_FEEDBACK, PAPERS_LAW
 from hypersonic_cosim.closed_loop.scenario import Scenario
 from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
 from hypersonic_cosim.fmu_controller.description import DESCRIPTIONS, load_description, parse_description, winged_cone
@@ -202,6 +202,17 @@ def _flat_state(core):
     for d, z in zip(core.differentiators, state["differentiators"]):
         if d is not None:
             flat += [float(z is not None), *(z if z is not None else [0.0] * (d.order + 1))]
+    if core._filtering:
+        filtered = state["filtered"]
+        flat += [float(filtered is not None), *(filtered if filtered is not None else [0.0] * len(state["integral"]))]
+    if core._blending:
+        blend = state["blend"]
+        coefficients = ([c for row in blend for c in row] if blend is not None
+                        else [0.0] * sum(core.params.relative_degrees))
+        flat += [state["elapsed"], float(blend is not None), *coefficients]
+    if core.params.protection_gain:
+        excess = state["previous_excess"]
+        flat += [float(excess is not None), excess if excess is not None else 0.0]
     return np.array(flat, dtype=float)
 
 
@@ -390,7 +401,7 @@ def _case(description, plant, steps=10_000):
 #: name: (description, parameters, step [s], steps, plant); the paper's law over the whole 60 s scenario
 CASES = {
     "paper": lambda: _winged_cone_case(None, 60.0),
-    "integral": lambda: _winged_cone_case(INTEGRAL_OPTION, 10.0),
+    "papers_law": lambda: _winged_cone_case(PAPERS_LAW, 10.0),
     "measurement": lambda: _winged_cone_case(OUTPUT_FEEDBACK, 10.0),
     # the host's 1 ms twice max_step: the boundary layer widened to 2 Phi from the first command on
     "beyond_max_step": lambda: _winged_cone_case({"max_step": 5e-4}, 10.0),
@@ -459,11 +470,11 @@ def test_every_output_equals_the_python_cores(libraries, recordings, name):
     # the loop exercised what the case is for: adaptation outside the dead zone, and the limits
     S_norm, limited = r.outputs[:, r.output_names.index("S_norm")], r.outputs[:, r.output_names.index("limited")]
     assert (S_norm > r.record.Phi).any() and (S_norm <= r.record.Phi).any()
-    if name in ("paper", "integral", "measurement", "transform"):
+    if name in ("paper", "papers_law", "measurement", "transform"):
         assert limited.any()
 
 
-@pytest.mark.parametrize("name", ["paper", "integral", "measurement", "three_outputs", "one_output_measured",
+@pytest.mark.parametrize("name", ["paper", "papers_law", "measurement", "three_outputs", "one_output_measured",
                                   "transform"])
 def test_the_state_is_the_python_cores_and_restores_bit_for_bit(libraries, recordings, name):
     r = recordings(name)
@@ -540,6 +551,8 @@ def test_the_header_carries_the_pythonfmu_controllers_interface(libraries):
     dict(Phi=0.0), dict(k_pd=-1.0), dict(sigma_mu=-0.5), dict(k_f=(5.0, 0.0)), dict(k_I=(0.5, -0.1)),
     dict(bandwidths=(2.5, math.nan)), dict(b=120.0), dict(f_nodes=(1, 1, 1, 1, 1, 0, 1)), dict(first_step=-1e-3),
     dict(hysteresis_initial=0), dict(measurement=2), dict(centre_at_start=(1, 0, 1, 0, 0, 0, 2)),
+    dict(centre_reference=(1, 0, 3, 0, 0, 0, 0)), dict(output_filter=(0.3, -0.1)), dict(output_filter=(0.3, math.inf)),
+    dict(blend_rate=(0.7, -0.7)), dict(protection_limit=0.0), dict(protection_gain=-1.0),
     dict(command_min=(0.0, 0.5)), dict(command_rate=(0.0, -1.0)), dict(measurement=1, lipschitz=(2000.0, 0.0)),
     dict(network_scale=(100.0, 0.5, 300.0, 0.17, 0.1, 0.5, -1.0)), dict(delta_mu=1e-05, b=5e-05)])
 def test_invalid_parameters_are_refused_with_the_python_message(libraries, settings):

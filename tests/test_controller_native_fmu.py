@@ -5,9 +5,9 @@ Each case records, along a closed loop of the Python core (tests/test_controller
 inputs the controller sees at every step; both FMUs are fed that input sequence (set the inputs, read every output,
 step) and every output of the native FMU is compared with the pythonfmu FMU's: within 1e-12 of each signal's largest
 magnitude (the issue's bound) and, on this platform, bit for bit. Cases: the paper scenario over its 60 s, the
-integral option and the measurement mode over 10 s (set as FMU parameters), the coupled masses, the three-output
-description of tests/test_export.py and the command transform of tests/test_command_transform.py (both exported here
-both ways by ``hypersonic-cosim export-controller``). Also: the
+paper's law (the default's options off) and the measurement mode over 10 s (set as FMU parameters), the coupled
+masses, the three-output description of tests/test_export.py and the command transform of
+tests/test_command_transform.py (both exported here both ways by ``hypersonic-cosim export-controller``). Also: the
 archives (sources, buildDescription.xml, both binaries, the DLL's exports and imports), the interface equal to the
 pythonfmu FMU's, FMU state save/restore/serialize bit for bit, and the refusals (invalid parameters at
 initialization with the Python FMU's message, a non-finite input at set).
@@ -27,15 +27,15 @@ from test_export import COMMAND, THREE_OUTPUTS
 from test_native_layer import check_win64_dll
 
 from fmi_support import Slave, initialize_isolated
-from hypersonic_cosim.closed_loop.report import INTEGRAL_OPTION, OUTPUT_FEEDBACK, controller_overrides
+from hypersonic_cosim.closed_loop.report import OUTPUT_FEEDBACK, PAPERS_LAW, controller_overrides
 from hypersonic_cosim.fmu_controller.adapter import _beyond_max_step
 from hypersonic_cosim.fmu_controller.description import winged_cone
 
 #: the FMU parameters of the winged-cone cases (the record's fields as the FMU's parameter names)
-SETTINGS = {"paper": {}, "integral": INTEGRAL_OPTION, "measurement": OUTPUT_FEEDBACK}
+SETTINGS = {"paper": {}, "papers_law": PAPERS_LAW, "measurement": OUTPUT_FEEDBACK}
 #: case: (pythonfmu FMU, native FMU) of the build, or of the export below
 FMUS = {"paper": ("AdaptiveSlidingController", "AdaptiveSlidingControllerNative"),
-        "integral": ("AdaptiveSlidingController", "AdaptiveSlidingControllerNative"),
+        "papers_law": ("AdaptiveSlidingController", "AdaptiveSlidingControllerNative"),
         "measurement": ("AdaptiveSlidingController", "AdaptiveSlidingControllerNative"),
         "coupled_masses": ("MassesController", "MassesControllerNative"),
         "three_outputs": ("ThreeAxis", "ThreeAxis"), "transform": ("IllConditioned", "IllConditioned")}
@@ -282,7 +282,9 @@ def test_the_outputs_hold_the_committed_command_until_an_input_is_set(built_fmus
     names = ["beta_c", "delta_e", "S_norm", "mu_a"]
     evaluations = []
     for fmu_name in ("AdaptiveSlidingController.fmu", "AdaptiveSlidingControllerNative.fmu"):
-        with Slave(built_fmus[fmu_name]) as fmu:
+        # without the blend (its surfaces start at zero whatever the error) and the integral (it moves them)
+        with Slave(built_fmus[fmu_name], parameters={"blend_rate_V": 0.0, "blend_rate_h": 0.0, "k_I_V": 0.0,
+                                                     "k_I_h": 0.0}) as fmu:
             fmu.initialize()
             V = fmu.get(["V"])[0] - 5.0  # ||S|| = lambda_V^2 5 ft/s = 31 ft/s3 > Phi, unlimited: the weights adapt
             fmu.set({"V": V})

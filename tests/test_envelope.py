@@ -15,47 +15,50 @@ from hypersonic_cosim.closed_loop.envelope import (
     STEPS,
     flight_condition,
     host_step,
-    integral_option_overrides,
+    papers_law_overrides,
 )
 from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, is_clean
 
 PIN = 0.05
 #: (Mach, altitude [ft]): (max |V - V_d| t >= 20 s [ft/s], max |h - h_d| t >= 25 s [ft]), or why it is not flown
 GRID = {
-    (10.0, 100_000.0): (0.4891, 0.1500),
-    (10.0, 110_000.0): "left the model's validity at t = 1.071 s: alpha",
+    (10.0, 100_000.0): (0.05775, 0.02128),
+    (10.0, 110_000.0): (0.1476, 0.03736),
     (10.0, 120_000.0): "no trim: no trim at Mach 10.0, 120000.0 ft",
-    (12.0, 100_000.0): (0.5313, 0.01643),
-    (12.0, 110_000.0): (0.4862, 0.02266),
-    (12.0, 120_000.0): "left the model's validity at t = 0.989 s: alpha",
-    (15.0, 100_000.0): (0.6233, 0.07003),
-    (15.0, 110_000.0): (0.4791, 0.06299),
-    (15.0, 120_000.0): (0.4318, 0.05734),
-    (18.0, 100_000.0): (0.7224, 0.08205),
-    (18.0, 110_000.0): (0.5504, 0.08251),
-    (18.0, 120_000.0): (0.4134, 0.07597),
+    (12.0, 100_000.0): (0.04088, 0.002765),
+    (12.0, 110_000.0): (0.0647, 0.004078),
+    (12.0, 120_000.0): (0.1696, 0.009295),
+    (15.0, 100_000.0): (0.02592, 0.01405),
+    (15.0, 110_000.0): (0.03392, 0.01326),
+    (15.0, 120_000.0): (0.0552, 0.01428),
+    (18.0, 100_000.0): (0.016, 0.01867),
+    (18.0, 110_000.0): (0.02137, 0.01854),
+    (18.0, 120_000.0): (0.02774, 0.01812),
 }
-#: (step [s], order, integral option): (velocity error [ft/s], altitude error [ft], max |delta_e| [deg])
+#: (step [s], order, the paper's law): (velocity error [ft/s], altitude error [ft], max |delta_e| [deg]); the
+#: default measured through the native loop to three digits (docs/field-cases.md), the same loop to 3e-14
 STEP_TABLE = {
-    (2.5e-4, "gauss-seidel", False): (0.479, 0.063, 8.58),
-    (2.5e-4, "jacobi", False): (0.479, 0.063, 8.58),
-    (5e-4, "gauss-seidel", False): (0.4792, 0.06300, 8.552),
-    (5e-4, "jacobi", False): (0.4792, 0.06301, 8.593),
-    (1e-3, "gauss-seidel", False): (0.4791, 0.06299, 8.526),
-    (1e-3, "jacobi", False): (0.4791, 0.06299, 8.602),
-    (2e-3, "gauss-seidel", False): (0.4787, 0.06293, 8.536),
-    (2e-3, "jacobi", False): (0.4787, 0.06294, 8.702),
-    (5e-3, "gauss-seidel", False): (0.4773, 0.06276, 8.702),
-    (5e-3, "jacobi", False): (0.4776, 0.06279, 9.301),
+    (2.5e-4, "gauss-seidel", False): (0.0339, 0.0133, 0.781),
+    (2.5e-4, "jacobi", False): (0.0339, 0.0133, 0.781),
+    (5e-4, "gauss-seidel", False): (0.0339, 0.0133, 0.781),
+    (5e-4, "jacobi", False): (0.0339, 0.0133, 0.781),
+    (1e-3, "gauss-seidel", False): (0.0339, 0.0133, 0.781),
+    (1e-3, "jacobi", False): (0.0339, 0.0133, 0.781),
+    (2e-3, "gauss-seidel", False): (0.0339, 0.0133, 0.781),
+    (2e-3, "jacobi", False): (0.0339, 0.0132, 0.781),
+    (5e-3, "gauss-seidel", False): (0.0338, 0.0132, 0.781),
+    (5e-3, "jacobi", False): (0.0338, 0.0132, 0.779),
     # beyond max_step = 5 ms the boundary layer widens to Phi h / 5 ms: the errors grow with it
-    (8e-3, "gauss-seidel", False): (0.765, 0.101, 8.91),
-    (8e-3, "jacobi", False): (0.759, 0.100, 10.72),
-    (1e-2, "gauss-seidel", False): (0.959, 0.126, 9.27),
-    (1e-2, "jacobi", False): (0.951, 0.125, 11.70),
-    (5e-3, "gauss-seidel", True): (0.05183, 0.01190, 10.70),
-    (5e-3, "jacobi", True): (0.05184, 0.01190, 11.97),
-    (1e-2, "gauss-seidel", True): (0.104, 0.024, 11.72),
-    (1e-2, "jacobi", True): (0.103, 0.024, 13.05),
+    (8e-3, "gauss-seidel", False): (0.0538, 0.0191, 0.797),
+    (8e-3, "jacobi", False): (0.0536, 0.0190, 0.794),
+    (1e-2, "gauss-seidel", False): (0.0669, 0.0229, 0.828),
+    (1e-2, "jacobi", False): (0.0665, 0.0228, 0.826),
+    # the paper's law (the default's options off)
+    (5e-4, "jacobi", True): (0.4792, 0.06301, 8.593),
+    (5e-3, "gauss-seidel", True): (0.4773, 0.06276, 8.702),
+    (5e-3, "jacobi", True): (0.4776, 0.06279, 9.330),
+    (1e-2, "gauss-seidel", True): (0.959, 0.126, 9.27),
+    (1e-2, "jacobi", True): (0.951, 0.125, 11.70),
 }
 #: the elevator's rate limit [deg/s], which the plant must receive in both orders
 ELEVATOR_RATE_LIMIT = 100.0
@@ -72,7 +75,7 @@ def grid():
         return dict(zip(conditions, pool.map(flight_condition, *zip(*conditions))))
 
 
-def test_nine_trimmed_flight_conditions_meet_the_spec_unchanged(grid):
+def test_every_trimmed_flight_condition_meets_the_spec_unchanged(grid):
     assert set(grid) == set(GRID)
     for condition, expected in GRID.items():
         got = grid[condition]
@@ -82,14 +85,14 @@ def test_nine_trimmed_flight_conditions_meet_the_spec_unchanged(grid):
         assert not isinstance(got, str), (condition, got)
         assert (got["velocity_error"], got["altitude_error"]) == pytest.approx(expected, rel=PIN), condition
         assert got["chatter_deg"] < CHATTER_LIMIT and got["max_elevator_deg"] <= 20.0, condition
-    assert sum(not isinstance(f, str) and is_clean(f) for f in grid.values()) == 9
+    assert sum(not isinstance(f, str) and is_clean(f) for f in grid.values()) == 11  # all that trim
 
 
 @pytest.fixture(scope="module")
 def host_steps(built_fmus):
     system = next(iter(built_fmus.values())).with_name("HypersonicLoop.ssp")
     cases = list(STEP_TABLE)
-    parameters = [integral_option_overrides() if integral else None for _, _, integral in cases]
+    parameters = [papers_law_overrides() if paper else None for _, _, paper in cases]
     with _pool() as pool:
         return dict(zip(cases, pool.map(host_step, [system] * len(cases), [c[0] for c in cases],
                                         [c[1] for c in cases], parameters)))
@@ -99,7 +102,7 @@ def test_every_host_step_is_clean_in_both_orders(host_steps):
     """0.25 to 10 ms, Gauss-Seidel and Jacobi, 60 s: spec met, the elevator's step-to-step change after
     20 s under 0.05 deg (measured: 5.7e-5 deg per ms of step, the elevator's smooth motion), and what the
     plant receives (the recorded command: the master sets the plant's input from it) within the rate limit."""
-    assert {s for s, _, integral in STEP_TABLE if not integral} == set(STEPS)
+    assert {s for s, _, paper in STEP_TABLE if not paper} == set(STEPS)
     for case, (velocity, altitude, max_elevator) in STEP_TABLE.items():
         f = host_steps[case]
         assert is_clean(f), (case, f)

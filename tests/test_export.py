@@ -210,6 +210,8 @@ def test_the_export_tracks_a_plant_of_the_class(three_axis):
     (('unit = "rad"\nrelative_degree', 'unit = ""\nrelative_degree'), "outputs[3].unit: '' must be a non-empty"),
     (('unit = "rad"\nrelative_degree', 'unit = "furlong"\nrelative_degree'),
      "outputs[3].unit: 'furlong' is not a unit the build knows"),
+    (('name = "y_dot"\nunit = "m/s"\n', 'name = "y_dot"\nunit = "m/s"\ncentre_on_reference = true\n'),
+     "network_inputs[3].centre_on_reference: 'y_dot' is no output: only an output's network input has a reference"),
 ])
 @pytest.mark.parametrize("options", [(), ("--pythonfmu",)])
 def test_what_the_theory_does_not_cover_is_refused_with_its_reason(tmp_path, change, message, options):

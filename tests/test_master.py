@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hypersonic_cosim.closed_loop.envelope import integral_option_overrides
+from hypersonic_cosim.closed_loop.envelope import papers_law_overrides
 from hypersonic_cosim.closed_loop.metrics import tracking
 from hypersonic_cosim.master import CoSimulation, CoSimulationError, SystemDescriptionError, read_results, simulate_ssp
 from hypersonic_cosim.master.ssd import read_system
@@ -41,10 +41,10 @@ def test_cosimulation_equals_the_direct_loop(paper_run, direct_runs):
         assert np.array_equal(data[column], direct[name]), column
 
 
-def test_integral_option_through_the_fmus_equals_the_direct_loop(system, direct_runs):
-    """The option of docs/derivation.md section 11 set as FMU parameters: the direct loop's run, to the bit."""
-    data = simulate_ssp(system, parameters=integral_option_overrides())
-    direct = direct_runs["integral"]
+def test_the_papers_law_through_the_fmus_equals_the_direct_loop(system, direct_runs):
+    """The default's options off (the paper's law) set as FMU parameters: the direct loop's run, to the bit."""
+    data = simulate_ssp(system, parameters=papers_law_overrides())
+    direct = direct_runs["papers_law"]
     for column, name in PAIRS + (("controller.limited", "limited"),):
         assert np.array_equal(data[column], direct[name]), column
 
@@ -83,8 +83,8 @@ def test_jacobi_delays_the_command_by_one_step(system):
 
 def test_fmu_failure_stops_the_run_with_the_reason_and_keeps_the_rows(system, tmp_path):
     out = tmp_path / "results.arrows"
-    # a limit just above the trim's 1.79 deg: the first transient breaks it
-    limit = math.radians(2.5)
+    # a limit just above the trim's 1.79 deg: the first transient (2.50 deg at 1.5 s) breaks it
+    limit = math.radians(2.2)
     with pytest.raises(CoSimulationError) as error:
         simulate_ssp(system, stop_time=10.0, parameters={"plant.alpha_limit": limit}, output_file=out)
     message = str(error.value)
@@ -196,6 +196,6 @@ def test_command_line_exit_codes(system, tmp_path):
     refused = subprocess.run([COMMAND, "run", str(tmp_path / "missing.ssp")], capture_output=True, text=True)
     assert refused.returncode == 2 and "refused:" in refused.stderr and "no such file" in refused.stderr
     failed = subprocess.run([COMMAND, "run", str(system), "--stop-time", "5", "--out", str(tmp_path),
-                             "--set", "plant.alpha_limit=0.0436"], capture_output=True, text=True, timeout=300)
+                             "--set", "plant.alpha_limit=0.0384"], capture_output=True, text=True, timeout=300)
     assert failed.returncode == 1 and "run stopped: plant at t = " in failed.stderr
     assert "rows so far in" in failed.stderr

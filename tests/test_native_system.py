@@ -84,6 +84,10 @@ def test_the_all_native_loop_gives_the_pythonfmu_loops_results(built_fmus, paper
         pytest.skip("the native controller is not built: HypersonicLoopAllNative.ssp is not packed")
     native = simulate_ssp(built_fmus["HypersonicPlant.fmu"].with_name("HypersonicLoopAllNative.ssp"))
     assert native.dtype.names == paper_run.dtype.names and len(native) == len(paper_run) == 60_001
-    worst = {name: float(np.max(np.abs(native[name] - paper_run[name])) / max(np.max(np.abs(paper_run[name])), 1e-300))
-             for name in paper_run.dtype.names}
+    # u_bar multiplies S / ||S||: where the blend's surfaces start, ||S|| is rounding (1e-14 ft/s3), the
+    # direction noise and u_bar undefined (the command u_bar S / Phi is 1e-16 there); it is judged where S is
+    defined = {name: slice(None) for name in paper_run.dtype.names}
+    defined["controller.u_bar"] = paper_run["controller.S_norm"] > 1e-9
+    worst = {name: float(np.max(np.abs(native[name][k] - paper_run[name][k]))
+                         / max(np.max(np.abs(paper_run[name])), 1e-300)) for name, k in defined.items()}
     assert max(worst.values()) <= LOOP_AGREEMENT, sorted(worst.items(), key=lambda item: -item[1])[:3]

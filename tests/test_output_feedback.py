@@ -27,9 +27,9 @@ from hypersonic_cosim.master import simulate_ssp
 PIN = 0.05
 #: name: (velocity error [ft/s], altitude error [ft], chatter [deg], time limited [s])
 MEASURED = {
-    "output_feedback": (0.1127, 0.0240, 0.0339, 0.336),
-    "output_feedback_paper_law": (0.966, 0.1257, 0.0429, 0.196),
-    "noisy": (0.5655, 0.0720, 0.1000, 52.24),
+    "output_feedback": (0.07195, 0.0229, 0.03903, 0.004),
+    "output_feedback_paper_law": (0.966, 0.1257, 0.04293, 0.196),
+    "noisy": (0.03406, 0.01256, 0.001121, 0.004),
 }
 
 
@@ -53,14 +53,16 @@ def test_with_sensor_noise_output_feedback_leaves_the_models_validity(direct_run
     """0.05 ft/s and 0.1 ft per 1 ms sample: differentiating h five times amplifies it past what the loop
     holds (README): the plant refuses the step where alpha passes 10 deg."""
     result = direct_runs["noisy_output_feedback"]
-    assert result["failure"].startswith("at t = 1.631 s: alpha = ")
-    assert abs(result["time"][-1] - 1.630) < 1e-9
+    assert result["failure"].startswith("at t = 1.562 s: alpha = ")
+    assert abs(result["time"][-1] - 1.561) < 1e-9
 
 
-def test_with_sensor_noise_supplied_derivatives_track_but_the_elevator_jitters(direct_runs):
+def test_with_sensor_noise_supplied_derivatives_track_and_the_filters_keep_the_elevator_still(direct_runs):
+    """0.05 ft/s and 0.1 ft per 1 ms sample: through the complementary filters (section 12) the elevator moves by
+    0.0011 deg a step after 20 s; unfiltered (the paper's law) it rode its 100 deg/s rate limit every step."""
     f = of_direct(direct_runs["noisy"])
     assert f["velocity_error"] < 1.0 and f["altitude_error"] < 1.0
-    assert f["chatter_deg"] == pytest.approx(0.1, rel=1e-9)  # at the 100 deg/s rate limit, every step
+    assert f["chatter_deg"] < 0.05 * CHATTER_LIMIT
 
 
 def test_the_derivative_inputs_are_ignored_in_output_feedback(built_fmus):

@@ -2,8 +2,8 @@
 
 |h - h_d| < 1 ft for t >= 25 s and |V - V_d| < 1 ft/s for t >= 20 s over 60 s, every
 state inside the seed's workspace, the commands inside the actuators' limits and
-free of chatter; the baselines, the integral option, a perturbed vehicle and a
-second flight condition. Each figure is pinned to what was measured (README):
+free of chatter; the baselines, the paper's law (the default's options off), a
+perturbed vehicle and a second flight condition. Each figure is pinned to what was measured (README):
 a 5 % change of either tracking error fails.
 """
 import math
@@ -17,12 +17,12 @@ from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, of_direct
 #: name: (max |V - V_d| t >= 20 s [ft/s], max |h - h_d| t >= 25 s [ft], max |delta_e| [deg],
 #:        largest beta_c [-], time limited [s])
 MEASURED = {
-    "adaptive": (0.4791, 0.06299, 8.526, 0.7588, 0.162),
-    "known": (1.315, 0.1763, 12.00, 0.6812, 0.205),
-    "frozen": (33.61, 4.384, 8.526, 0.2892, 0.089),
-    "integral": (0.05207, 0.01195, 10.50, 0.8723, 0.220),
-    "perturbed": (0.5072, 0.08603, 8.677, 0.8559, 0.178),
-    "mach12_100kft": (0.5313, 0.01643, 8.982, 0.7397, 0.088),
+    "adaptive": (0.03392, 0.01326, 0.7812, 0.8143, 0.004),
+    "known": (1.810, 0.2426, 0.7447, 0.5932, 0.004),
+    "frozen": (4.727, 0.7964, 0.8557, 0.4572, 0.004),
+    "papers_law": (0.4791, 0.06299, 8.526, 0.7588, 0.162),
+    "perturbed": (0.03747, 0.01666, 1.096, 0.9151, 0.006),
+    "mach12_100kft": (0.04088, 0.002765, 1.043, 0.7883, 0.001),
 }
 #: the elevator's step-to-step change after 20 s [deg], measured: 5.7e-5 to 9.1e-5
 CHATTER_MEASURED = 1e-4
@@ -43,23 +43,24 @@ def test_tracking_figures_are_pinned(figures, name):
     assert f["altitude_error"] == pytest.approx(altitude, rel=PIN)
 
 
-@pytest.mark.parametrize("name", ["adaptive", "integral", "perturbed", "mach12_100kft"])
+@pytest.mark.parametrize("name", ["adaptive", "papers_law", "perturbed", "mach12_100kft"])
 def test_the_adaptive_loop_meets_the_spec(direct_runs, figures, name):
     assert figures[name]["velocity_error"] < 1.0 and figures[name]["altitude_error"] < 1.0
     assert direct_runs[name]["time"][-1] == pytest.approx(60.0) and "failure" not in direct_runs[name]
 
 
-def test_the_integral_option_beats_the_paper(figures):
-    """Issue 9, item 4: 0.1 ft/s and 0.1 ft with the actuator limits on (the paper's law: about 0.48 ft/s)."""
-    assert figures["integral"]["velocity_error"] <= 0.1 and figures["integral"]["altitude_error"] <= 0.1
-    assert figures["adaptive"]["velocity_error"] > 0.1  # the paper's law alone does not: the option is needed
+def test_the_default_beats_the_papers_law(figures):
+    """Issue 9, item 4: 0.1 ft/s and 0.1 ft with the actuator limits on, which the default's integral term gives
+    (the paper's law: about 0.48 ft/s)."""
+    assert figures["adaptive"]["velocity_error"] <= 0.1 and figures["adaptive"]["altitude_error"] <= 0.1
+    assert figures["papers_law"]["velocity_error"] > 0.1  # the paper's law alone does not: the options are needed
 
 
 def test_baselines(figures):
-    """The known model tracks h, and V to the boundary layer's offset (README: 1.3 ft/s with Phi = 10, its
-    S_e^T (f + v) smaller than the adaptive estimate's); without adaptation the same law does not track."""
-    assert figures["known"]["altitude_error"] < 1.0
-    assert figures["frozen"]["velocity_error"] > 10.0  # V settles tens of ft/s below the command
+    """The known model tracks h, and V to 1.8 ft/s (its S_e^T (f + v) smaller than the adaptive estimate's, the
+    integral term holds the trim there at a larger S); without adaptation the same law misses V by 4.7 ft/s."""
+    assert figures["known"]["altitude_error"] < 1.0 < figures["known"]["velocity_error"]
+    assert figures["frozen"]["velocity_error"] > 4.0  # the integral term alone leaves V ft/s below the command
 
 
 @pytest.mark.parametrize("name", list(MEASURED))
@@ -75,8 +76,9 @@ def test_commands_stay_inside_the_actuators_and_do_not_chatter(figures, name):
 
 
 def test_limits_are_met_only_in_the_first_second(direct_runs):
-    """The command is held by a limit only in the opening transient (the sine's 31 ft/s initial climb-rate
-    error with untrained networks), never in the steady phase the spec judges."""
+    """The command is held by a limit only in the opening transient (4 ms, where the paper's law's, with the
+    sine's 31 ft/s initial climb-rate error and no blend, took 0.162 s), never in the steady phase the spec
+    judges."""
     result = direct_runs["adaptive"]
     limited_times = result["time"][result["limited"] != 0]
     assert limited_times.size and limited_times.max() < 1.0

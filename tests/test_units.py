@@ -120,11 +120,16 @@ def _controller_expected():
         expected[f"k_I_{n}"] = per_time(ONE)
         # the differentiator of order r - 1 + 1 (winged_cone.toml): L bounds y^(r + 1) (section 12)
         expected[f"L_{n}"] = per_time(f[n], winged_cone().design["differentiator_extra_order"])
+        # y^(k+1) = y^(k) + ... + kappa h (y - y^) (section 12), p of (d/dt + a)^r p = 0 (section 15): per second
+        expected[f"filter_crossover_{n}"] = expected[f"blend_rate_{n}"] = per_time(ONE)
+    # S_h + gain dz(alpha) (section 16): the limit in alpha's unit, the gain in S_h's per alpha's
+    expected.update(protection_limit=ANGLE, protection_gain=times(S["h"], power(ANGLE, -1)))
     expected["measurement"] = ONE
     for k, n in enumerate(winged_cone().network_inputs):
         unit = {"V": VELOCITY, "h": LENGTH}.get(n.name, expected.get(n.name))
         expected.update({f"f_nodes[{k + 1}]": ONE, f"mu_nodes[{k + 1}]": ONE, f"net_centre[{k + 1}]": unit,
-                         f"net_scale[{k + 1}]": unit, f"net_centre_at_start[{k + 1}]": ONE})
+                         f"net_scale[{k + 1}]": unit, f"net_centre_at_start[{k + 1}]": ONE,
+                         f"net_centre_reference[{k + 1}]": ONE})
     return expected
 
 

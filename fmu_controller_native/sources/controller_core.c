@@ -130,19 +130,36 @@ typedef struct {
 struct ctrl_core {
     /* design */
     int m, dim, sum_r, integrating, has_range, has_rate, has_transform;
-    int *r, *f_nodes, *mu_nodes, *centre_at_start;
+    int *r, *f_nodes, *mu_nodes, *centre_at_start, *centre_reference;
     double *lambda, *k_f, *k_I, *lipschitz, *cmin, *cmax, *crate, *transform, *nominal_centre, *scale, *weights;
     int *weight_at;      /* per output, where its surface weights start in weights (r_i each) */
     int *measured_at;    /* per output, where its measurements start in the flat input (and in errors) */
     int *reference_at;
     double k_pd, sigma_v, sigma_f, sigma_mu, delta_mu, Delta, b, design_Phi, k_mu, mu_initial, max_step;
     int measurement;
+    int filtering;       /* a crossover kappa_i > 0 and the derivatives supplied (measurement = 0) */
+    double *kappa;       /* per output, the complementary filter's crossover [1/s]; 0: none */
+    int blending;        /* a blend rate a_i > 0 */
+    double *blend_rate;  /* per output, a_i [1/s] */
+    int protected_input, protected_output;      /* from 1; protected_input 0: no protection */
+    double protection_limit, protection_gain;
     basis f, mu;
     /* state */
     double *centre, *theta_f, *theta_mu, *previous, *integral, last_step;
     double Phi;          /* the boundary layer in use: design_Phi widened by last_step beyond max_step */
     int *previous_known, has_previous, hysteresis;
     differentiator *diff;
+    int filtered_started;  /* 0: no step yet (Python's filtered = None) */
+    double *filtered;      /* per output, the filter's y^_i */
+    double *raw;           /* the measured inputs of the last input terms (sum r), what the filters take in */
+    double elapsed;        /* the time since the first step [s]: the blend's clock */
+    int blend_started;     /* 0: the blend's coefficients not yet fixed (Python's blend = None) */
+    double *blend;         /* per output, c_0..c_(r_i - 1) (at weight_at[i]) */
+    double *blended;       /* p, p', ..., p^(r) of one output (max r + 1) */
+    double *blend_now;     /* the coefficients one evaluation uses (max r), and q of blend_derivatives (max r) */
+    double excess;         /* dz(x) of the protected input at the last input terms */
+    int has_previous_excess;
+    double previous_excess;
     /* the input terms: errors (sum r), S, S_e, v, samples (m), g_f (N_f), g_mu (N_mu); law terms lS, lS_e, lv */
     double *errors, *S, *S_e, *v, *samples, *g_f, *g_mu, *lS, *lS_e, *lv, *z, *d, *measured;
     double S_norm, v_norm, lS_norm, lv_norm;
@@ -304,7 +321,9 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
         {"command_min", p->command_min, p->outputs}, {"command_max", p->command_max, p->outputs},
         {"command_rate", p->command_rate, p->outputs},
         {"command_transform", p->command_transform, p->outputs * p->outputs}, {"first_step", &p->first_step, 0},
-        {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"lipschitz", p->lipschitz, p->outputs}};
+        {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"lipschitz", p->lipschitz, p->outputs},
+        {"output_filter", p->output_filter, p->outputs}, {"blend_rate", p->blend_rate, p->outputs},
+        {"protection_limit", &p->protection_limit, 0}, {"protection_gain", &p->protection_gain, 0}};
     writer w;
     int m = p->outputs, k, j, top;
     double bound;
@@ -413,6 +432,12 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
             put_integers(&w, p->centre_at_start, p->dimension);
             REFUSE(" must hold %d values 0 or 1", p->dimension);
         }
+    for (k = 0; p->centre_reference && k < p->dimension; k++)
+        if (p->centre_reference[k] < 0 || p->centre_reference[k] > p->outputs) {
+            put(&w, "centre_reference = ");
+            put_integers(&w, p->centre_reference, p->dimension);
+            REFUSE(" must hold %d output numbers in 0..%d (0: no reference followed)", p->dimension, p->outputs);
+        }
     if (p->differentiator_extra_order != 0 && p->differentiator_extra_order != 1)
         REFUSE("differentiator_extra_order = %d must be 0 or 1", p->differentiator_extra_order);
     if (p->measurement != 0 && p->measurement != 1)
@@ -435,6 +460,28 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
             put_integers(&w, p->relative_degrees, m);
             REFUSE(": measurement = 1 needs a differentiator of order %d, at most %d", top, MAX_ORDER);
         }
+    }
+    for (k = 0; p->output_filter && k < m; k++)
+        if (!(p->output_filter[k] >= 0)) {
+            put(&w, "output_filter = ");
+            put_reals(&w, p->output_filter, m);
+            REFUSE(" must hold %d values >= 0 [1/s]", m);
+        }
+    for (k = 0; p->blend_rate && k < m; k++)
+        if (!(p->blend_rate[k] >= 0)) {
+            put(&w, "blend_rate = ");
+            put_reals(&w, p->blend_rate, m);
+            REFUSE(" must hold %d values >= 0 [1/s]", m);
+        }
+    if (p->protection_gain != 0.0 && !(p->protection_gain > 0 && p->protection_limit > 0 && 1 <= p->protected_output
+                                       && p->protected_output <= m && 1 <= p->protected_input
+                                       && p->protected_input <= p->dimension)) {
+        put(&w, "protection_gain = ");
+        put_real(&w, p->protection_gain);
+        put(&w, " needs protection_gain > 0, protection_limit > 0 (is ");
+        put_real(&w, p->protection_limit);
+        REFUSE("), protected_output in 1..%d (is %d) and protected_input in 1..%d (is %d)", m, p->protected_output,
+               p->dimension, p->protected_input);
     }
     for (k = 0; k < p->dimension; k++)
         if (!(p->network_scale[k] > 0)) {
@@ -493,8 +540,9 @@ static void copy_reals(double *to, const double *from, int n, double otherwise) 
 
 void ctrl_free(ctrl_core *c) {
     if (!c) return;
-    free(c->r); free(c->f_nodes); free(c->mu_nodes); free(c->centre_at_start);
-    free(c->lambda); free(c->k_f); free(c->k_I); free(c->lipschitz); free(c->cmin); free(c->cmax);
+    free(c->r); free(c->f_nodes); free(c->mu_nodes); free(c->centre_at_start); free(c->centre_reference);
+    free(c->lambda); free(c->k_f); free(c->k_I); free(c->lipschitz); free(c->kappa); free(c->filtered); free(c->blend_rate); free(c->blend); free(c->blended); free(c->blend_now);
+    free(c->raw); free(c->cmin); free(c->cmax);
     free(c->crate); free(c->transform); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
     free(c->measured_at); free(c->reference_at); free(c->f.centres); free(c->mu.centres);
     free(c->centre); free(c->theta_f); free(c->theta_mu); free(c->previous); free(c->integral);
@@ -522,6 +570,28 @@ static void surface_weights(double *w, int r, double lam) {
     }
 }
 
+/* math.comb, math.factorial, math.perm as doubles (exact: a controller's r is at most 8) */
+static double binomial(int n, int k) {
+    double value = 1.0;
+    int j;
+    for (j = 1; j <= k; j++) value = value * (double)(n - k + j) / (double)j;
+    return value;
+}
+
+static double factorial_of(int n) {
+    double value = 1.0;
+    int j;
+    for (j = 2; j <= n; j++) value *= (double)j;
+    return value;
+}
+
+static double permutations(int n, int k) {
+    double value = 1.0;
+    int j;
+    for (j = 0; j < k; j++) value *= (double)(n - j);
+    return value;
+}
+
 ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     ctrl_core *c;
     int m = p->outputs, dim, k, sum_w = 0, sum_ref = 0, f_size, mu_size, work;
@@ -540,11 +610,12 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->f_nodes = integers((size_t)dim);
     c->mu_nodes = integers((size_t)dim);
     c->centre_at_start = integers((size_t)dim);
+    c->centre_reference = integers((size_t)dim);
     c->weight_at = integers((size_t)m);
     c->measured_at = integers((size_t)m);
     c->reference_at = integers((size_t)m);
-    if (!c->r || !c->f_nodes || !c->mu_nodes || !c->centre_at_start || !c->weight_at || !c->measured_at
-        || !c->reference_at)
+    if (!c->r || !c->f_nodes || !c->mu_nodes || !c->centre_at_start || !c->centre_reference || !c->weight_at
+        || !c->measured_at || !c->reference_at)
         goto out_of_memory;
     for (k = 0; k < m; k++) {
         c->r[k] = p->relative_degrees[k];
@@ -558,11 +629,15 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
         c->f_nodes[k] = p->f_nodes[k];
         c->mu_nodes[k] = p->mu_nodes[k];
         c->centre_at_start[k] = p->centre_at_start ? p->centre_at_start[k] : 0;
+        c->centre_reference[k] = p->centre_reference ? p->centre_reference[k] : 0;
     }
     c->lambda = reals((size_t)m);
     c->k_f = reals((size_t)m);
     c->k_I = reals((size_t)m);
     c->lipschitz = reals((size_t)m);
+    c->kappa = reals((size_t)m);
+    c->blend_rate = reals((size_t)m);
+    c->filtered = reals((size_t)m);
     c->cmin = reals((size_t)m);
     c->cmax = reals((size_t)m);
     c->crate = reals((size_t)m);
@@ -570,13 +645,21 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->nominal_centre = reals((size_t)dim);
     c->scale = reals((size_t)dim);
     c->weights = reals((size_t)sum_w);
-    if (!c->lambda || !c->k_f || !c->k_I || !c->lipschitz || !c->cmin || !c->cmax || !c->crate || !c->transform
+    if (!c->lambda || !c->k_f || !c->k_I || !c->lipschitz || !c->kappa || !c->blend_rate || !c->filtered || !c->cmin || !c->cmax
+        || !c->crate || !c->transform
         || !c->nominal_centre || !c->scale || !c->weights)
         goto out_of_memory;
     copy_reals(c->lambda, p->bandwidths, m, 0.0);
     copy_reals(c->k_f, p->k_f, m, 0.0);
     copy_reals(c->k_I, p->k_I, m, 0.0);
     copy_reals(c->lipschitz, p->lipschitz, m, 0.0);
+    copy_reals(c->kappa, p->output_filter, m, 0.0);
+    copy_reals(c->blend_rate, p->blend_rate, m, 0.0);
+    for (k = 0; k < m; k++) c->blending |= c->blend_rate[k] > 0.0;
+    c->protected_input = p->protection_gain != 0.0 ? p->protected_input : 0;
+    c->protected_output = p->protected_output;
+    c->protection_limit = p->protection_limit;
+    c->protection_gain = p->protection_gain;
     copy_reals(c->cmin, p->command_min, m, 0.0);
     copy_reals(c->cmax, p->command_max, m, 0.0);
     copy_reals(c->crate, p->command_rate, m, 0.0);
@@ -602,6 +685,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->mu_initial = p->mu_initial;
     c->max_step = p->max_step;
     c->measurement = p->measurement;
+    for (k = 0; k < m; k++) c->filtering |= c->kappa[k] > 0.0 && !p->measurement;
     if (basis_make(&c->f, c->f_nodes, dim, p->f_width) || basis_make(&c->mu, c->mu_nodes, dim, p->mu_width))
         goto out_of_memory;
     f_size = c->f.size;
@@ -618,6 +702,10 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->diff = calloc((size_t)m, sizeof(differentiator));
     c->errors = reals((size_t)sum_w);
     c->measured = reals((size_t)sum_w);
+    c->raw = reals((size_t)sum_w);
+    c->blend = reals((size_t)sum_w);
+    c->blended = reals((size_t)work + 1);
+    c->blend_now = reals(2 * (size_t)work);
     c->S = reals((size_t)m);
     c->S_e = reals((size_t)m);
     c->v = reals((size_t)m);
@@ -636,7 +724,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->work = reals((size_t)work);
     c->drift = reals(2 * (size_t)m);
     if (!c->centre || !c->theta_f || !c->theta_mu || !c->previous || !c->previous_known || !c->integral
-        || !c->diff || !c->errors || !c->measured || !c->S || !c->S_e || !c->v || !c->samples || !c->lS
+        || !c->diff || !c->errors || !c->measured || !c->raw || !c->blend || !c->blended || !c->blend_now || !c->S || !c->S_e || !c->v || !c->samples || !c->lS
         || !c->lS_e || !c->lv || !c->g_f || !c->g_mu || !c->z || !c->d || !c->u || !c->u_law || !c->w || !c->f_a
         || !c->work || !c->drift)
         goto out_of_memory;
@@ -715,6 +803,35 @@ static void sliding_direction(const double *S, double size, double *S_e, int m) 
     for (k = 0; k < m; k++) S_e[k] = size > 0.0 ? S[k] / size : 0.0;
 }
 
+/* surfaces.blend_coefficients: c_0..c_(r-1) of p(t) = exp(-a t) sum_j c_j t^j with p^(n)(0) = initial[n],
+ * p^(n)(0) = sum_(j<=n) C(n, j) (-a)^(n-j) j! c_j solved in order; Python's sum (left to right from 0) */
+static void blend_coefficients(const double *initial, int r, double a, double *c) {
+    int n, j;
+    for (n = 0; n < r; n++) {
+        double known = 0.0;
+        for (j = 0; j < n; j++)
+            known += binomial(n, j) * pow(-a, (double)(n - j)) * factorial_of(j) * c[j];
+        c[n] = (initial[n] - known) / factorial_of(n);
+    }
+}
+
+/* surfaces.blend_derivatives: p, p', ..., p^(r) at t (r + 1 values) by Leibniz's rule on exp(-a t) q(t), q the
+ * r values of q, q', ..., q^(r-1) */
+static void blend_derivatives(const double *c, int r, double a, double t, double *q, double *p) {
+    double decay = exp(-a * t);
+    int n, j, k;
+    for (j = 0; j < r; j++) {
+        q[j] = 0.0;
+        for (k = j; k < r; k++) q[j] += c[k] * permutations(k, j) * pow(t, (double)(k - j));
+    }
+    for (n = 0; n <= r; n++) {
+        double sum = 0.0;
+        for (j = 0; j <= (n < r - 1 ? n : r - 1); j++)
+            sum += binomial(n, j) * pow(-a, (double)(n - j)) * q[j];
+        p[n] = decay * sum;
+    }
+}
+
 int ctrl_input_terms(ctrl_core *c, const double *measured, const double *references, const double *network) {
     int i, k, m = c->m;
     const double *outputs = measured;
@@ -730,6 +847,19 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
         }
         outputs = c->measured;
     }
+    if (c->filtering) {
+        /* _surfaces: y_i -> y^_i once the filters have a step (the measurement, which they take in next,
+         * checked first), the derivatives as supplied; the measured inputs kept for the filters' step */
+        memcpy(c->raw, measured, sizeof(double) * (size_t)c->sum_r);
+        if (c->filtered_started) {
+            for (i = 0; i < m; i++)
+                if (check_finite(c, "y", i, measured + c->measured_at[i], 1)) return 1;
+            memcpy(c->measured, measured, sizeof(double) * (size_t)c->sum_r);
+            for (i = 0; i < m; i++)
+                if (c->kappa[i] > 0.0) c->measured[c->measured_at[i]] = c->filtered[i];
+            outputs = c->measured;
+        }
+    }
     for (i = 0; i < m; i++) {
         if (check_finite(c, "y", i, outputs + c->measured_at[i], c->r[i])) return 1;
         if (check_finite(c, "y_d", i, references + c->reference_at[i], c->r[i] + 1)) return 1;
@@ -739,14 +869,43 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
         int r = c->r[i];
         const double *y = outputs + c->measured_at[i], *yd = references + c->reference_at[i];
         const double *w = c->weights + c->weight_at[i];
-        double *e = c->errors + c->measured_at[i], *reversed = c->work;
+        double *e = c->errors + c->measured_at[i], *reversed = c->work, top = yd[r];
         for (k = 0; k < r; k++) e[k] = y[k] - yd[k];
-        /* S = dot(weights, errors[::-1]); v = -y_d^(r) + dot(weights[1:], errors[:0:-1]) */
+        /* S = dot(weights, errors[::-1]); v = -y_d^(r) + dot(weights[1:], errors[:0:-1]); with a blend on e - p
+         * and y_d^(r) + p^(r) (docs/derivation.md, section 15) */
         for (k = 0; k < r; k++) reversed[k] = e[r - 1 - k];
+        if (c->blending && c->blend_rate[i] > 0.0) {
+            const double *coefficients = c->blend + c->weight_at[i];
+            if (!c->blend_started) {  /* before the first step: the blend through the present errors */
+                blend_coefficients(e, r, c->blend_rate[i], c->blend_now);
+                coefficients = c->blend_now;
+            }
+            blend_derivatives(coefficients, r, c->blend_rate[i], c->elapsed, c->blend_now + r, c->blended);
+            if (!c->blend_started)  /* p^(k) = e^(k), k < r, exactly: S = 0 exactly, as the Python core's */
+                memcpy(c->blended, e, sizeof(double) * (size_t)r);
+            for (k = 0; k < r; k++) reversed[k] = e[r - 1 - k] - c->blended[r - 1 - k];
+            top = top + c->blended[r];
+        }
         c->S[i] = dot(w, reversed, r);
-        c->v[i] = -yd[r] + dot(w + 1, reversed, r - 1);
+        c->v[i] = -top + dot(w + 1, reversed, r - 1);
     }
-    for (k = 0; k < c->dim; k++) c->z[k] = (network[k] - c->centre[k]) / c->scale[k];
+    c->excess = 0.0;
+    if (c->protected_input) {
+        /* S_i + k dz(x), v_i + k d/dt dz(x) by a backward difference (section 16) */
+        double x = network[c->protected_input - 1], limit = c->protection_limit, low = x < -limit ? -limit : x;
+        int i_ = c->protected_output - 1;
+        double rate;
+        c->excess = x - (limit < low ? limit : low);
+        rate = c->has_previous_excess ? (c->excess - c->previous_excess) / c->last_step : 0.0;
+        c->S[i_] = c->S[i_] + c->protection_gain * c->excess;
+        c->v[i_] = c->v[i_] + c->protection_gain * rate;
+    }
+    /* _normalised: an input marked in centre_reference centres on its output's reference y_d,i now */
+    for (k = 0; k < c->dim; k++) {
+        int followed = c->centre_reference[k];
+        double centre = followed ? references[c->reference_at[followed - 1]] : c->centre[k];
+        c->z[k] = (network[k] - centre) / c->scale[k];
+    }
     c->S_norm = norm(c->S, m);
     sliding_direction(c->S, c->S_norm, c->S_e, m);
     c->v_norm = norm(c->v, m);
@@ -907,6 +1066,25 @@ static double rate(ctrl_core *c, double t, double s, const double *f_drift, doub
     return mu_factor(c, u_bar, rho_switch(c, mu_a));
 }
 
+/* _filter_step: y^(k+1) = y^(k) + sum_(j=1)^(r-1) dt^j/j! y^(j)(k) + kappa dt (y(k) - y^(k)) per filtered output,
+ * y^ starting at the first sample; an output without a filter keeps its sample (unused) */
+static void filter_step(ctrl_core *c, double dt) {
+    fsum_acc taylor;
+    int i, j;
+    for (i = 0; i < c->m; i++) {
+        const double *y = c->raw + c->measured_at[i];
+        double previous = c->filtered_started ? c->filtered[i] : y[0], factorial = 1.0;
+        fsum_start(&taylor);
+        for (j = 1; j < c->r[i]; j++) {
+            factorial *= (double)j;  /* j! exactly, as math.factorial's int converted */
+            fsum_add(&taylor, pow(dt, (double)j) / factorial * y[j]);
+        }
+        c->filtered[i] = c->kappa[i] > 0.0
+            ? previous + fsum_result(&taylor) + c->kappa[i] * dt * (y[0] - previous) : y[0];
+    }
+    c->filtered_started = 1;
+}
+
 int ctrl_advance(ctrl_core *c, double dt, int adapt) {
     int i, j, m = c->m, f_size = c->f.size;
     double G_f, G_mu, half, k1, k2, k3, k4, s, *f_drift, Phi;
@@ -915,11 +1093,20 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
         return 1;
     }
     c->hysteresis = c->sign;
+    if (c->blending && !c->blend_started) {  /* the blend starts at the first step's errors */
+        for (i = 0; i < m; i++)
+            blend_coefficients(c->errors + c->measured_at[i], c->r[i], c->blend_rate[i], c->blend + c->weight_at[i]);
+        c->blend_started = 1;
+    }
+    c->elapsed += dt;
+    c->previous_excess = c->excess;
+    c->has_previous_excess = 1;
     memcpy(c->previous, c->u, sizeof(double) * (size_t)m);
     for (j = 0; j < m; j++) c->previous_known[j] = 1;
     c->has_previous = 1;
     for (i = 0; i < m; i++)
         if (c->measurement && c->diff[i].order > 0) differentiator_step(&c->diff[i], c->samples[i], dt);
+    if (c->filtering) filter_step(c, dt);
     if (c->integrating && !c->limited)
         for (i = 0; i < m; i++) c->integral[i] = c->integral[i] + dt * c->S[i];
     c->signals_valid = 0;  /* the weights and memories changed: the outputs at the same inputs change */
@@ -950,13 +1137,18 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
 
 /* -- state ---------------------------------------------------------------------------------------------- */
 /* layout: theta_f (m N_f), theta_mu (N_mu), sgn_h, centre (dim), previous: set, then per command (known,
- * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n */
+ * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n; when filtering:
+ * started, y^ (m); when blending: elapsed, started, the coefficients (sum r); when protecting: the previous
+ * excess's flag and value */
 size_t ctrl_state_size(const ctrl_core *c) {
     size_t size = (size_t)c->m * (size_t)c->f.size + (size_t)c->mu.size + 1 + (size_t)c->dim + 1
                   + 2 * (size_t)c->m + 1 + (size_t)c->m;
     int i;
     for (i = 0; i < c->m; i++)
         if (c->measurement && c->diff[i].order > 0) size += 1 + (size_t)c->diff[i].order + 1;
+    if (c->filtering) size += 1 + (size_t)c->m;
+    if (c->blending) size += 2 + (size_t)c->sum_r;
+    if (c->protected_input) size += 2;
     return size;
 }
 
@@ -981,6 +1173,19 @@ void ctrl_get_state(const ctrl_core *c, double *state) {
             state[at++] = (double)c->diff[i].started;
             for (k = 0; k <= c->diff[i].order; k++) state[at++] = c->diff[i].z[k];
         }
+    if (c->filtering) {
+        state[at++] = (double)c->filtered_started;
+        for (k = 0; k < c->m; k++) state[at++] = c->filtered[k];
+    }
+    if (c->blending) {
+        state[at++] = c->elapsed;
+        state[at++] = (double)c->blend_started;
+        for (k = 0; k < c->sum_r; k++) state[at++] = c->blend[k];
+    }
+    if (c->protected_input) {
+        state[at++] = (double)c->has_previous_excess;
+        state[at++] = c->previous_excess;
+    }
 }
 
 static int is_flag(double x) { return x == 0.0 || x == 1.0; }
@@ -1010,6 +1215,20 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
             }
             at += 1 + (size_t)c->diff[i].order + 1;
         }
+    if (c->filtering && !is_flag(state[at])) {
+        snprintf(c->message, sizeof c->message, "state: filter flag %g must be 0 or 1", state[at]);
+        return 1;
+    }
+    at += c->filtering ? 1 + (size_t)c->m : 0;
+    if (c->blending && !is_flag(state[at + 1])) {
+        snprintf(c->message, sizeof c->message, "state: blend flag %g must be 0 or 1", state[at + 1]);
+        return 1;
+    }
+    at += c->blending ? 2 + (size_t)c->sum_r : 0;
+    if (c->protected_input && !is_flag(state[at])) {
+        snprintf(c->message, sizeof c->message, "state: protection flag %g must be 0 or 1", state[at]);
+        return 1;
+    }
     at = 0;
     memcpy(c->theta_f, state + at, sizeof(double) * n);
     at += n;
@@ -1030,6 +1249,19 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
             c->diff[i].started = state[at++] != 0.0;
             for (j = 0; j <= c->diff[i].order; j++) c->diff[i].z[j] = state[at++];
         }
+    if (c->filtering) {
+        c->filtered_started = state[at++] != 0.0;
+        for (j = 0; j < c->m; j++) c->filtered[j] = state[at++];
+    }
+    if (c->blending) {
+        c->elapsed = state[at++];
+        c->blend_started = state[at++] != 0.0;
+        for (j = 0; j < c->sum_r; j++) c->blend[j] = state[at++];
+    }
+    if (c->protected_input) {
+        c->has_previous_excess = state[at++] != 0.0;
+        c->previous_excess = state[at++];
+    }
     c->terms_valid = c->signals_valid = 0;
     return 0;
 }

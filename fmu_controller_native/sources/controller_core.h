@@ -22,7 +22,7 @@
 
 /* The design constants (the Python's ControllerParameters, same names). Arrays are read at ctrl_new only
  * (the core copies them); NULL for an optional array: k_I (none: the paper's law), lipschitz (only needed
- * with measurement = 1), centre_at_start (all 0), command_min and command_max (no range), command_rate (no
+ * with measurement = 1), output_filter and blend_rate (none), centre_at_start and centre_reference (all 0), command_min and command_max (no range), command_rate (no
  * rate limit), command_transform (none: the command is the law's w). */
 typedef struct {
     int outputs;                      /* m */
@@ -40,6 +40,7 @@ typedef struct {
     const double *network_scale;      /* dimension */
     int hysteresis_initial;           /* +1 or -1 */
     const int *centre_at_start;       /* dimension, 0 or 1; or NULL */
+    const int *centre_reference;      /* dimension, 0 or the output (from 1) whose reference is the centre; or NULL */
     const double *command_min;        /* m, or NULL */
     const double *command_max;        /* m, or NULL */
     const double *command_rate;       /* m, or NULL */
@@ -49,6 +50,12 @@ typedef struct {
     int measurement;                  /* 0: derivatives supplied; 1: estimated by differentiators */
     const double *lipschitz;          /* m, or NULL */
     int differentiator_extra_order;   /* 0 or 1 */
+    const double *output_filter;      /* m, or NULL: the complementary filters' crossovers kappa_i [1/s] */
+    const double *blend_rate;         /* m, or NULL: the blends' rates a_i [1/s], 0: none */
+    int protected_input;              /* the protected network input, from 1; 0: none */
+    int protected_output;             /* the output whose surface carries the protection, from 1 */
+    double protection_limit;          /* where the protection's dead zone starts [units of the input] */
+    double protection_gain;           /* [units of S per unit of the input]; 0: no protection */
 } ctrl_parameters;
 
 typedef struct ctrl_core ctrl_core;

@@ -20,6 +20,7 @@ from hypersonic_cosim.fmu_runtime.table import unexposed
 from hypersonic_cosim.fmu_runtime.toml_file import read_toml
 
 from .compiled import compiled_package
+from .controller_c import FIXED_FIELDS, PROTECTION_FIELDS
 from .native_controller import build_native_controller
 from .package import build_fmu, check_exposed
 
@@ -83,9 +84,10 @@ def export_controller(description_path, destination, native=False):
     layout = controller_table(description)
     _check_clashes(description, layout.table)
     name = description.model_name
-    # fixed by the description: the outputs' relative degrees and the differentiators' order (it sets L's unit)
-    fixed = ("relative_degrees", "differentiator_extra_order")
-    check_exposed(f"{name}.fmu", unexposed(layout.table, description.parameters(), derived=fixed))
+    # fixed by the description: the outputs' relative degrees, the differentiators' order (it sets L's unit), the
+    # protected input and output (they set the protection's units), and without a protection its constants (0)
+    check_exposed(f"{name}.fmu", unexposed(layout.table, description.parameters(),
+                                           derived=FIXED_FIELDS + PROTECTION_FIELDS))
     if native:
         return build_native_controller(description, destination)
     data = read_toml(description_path, DescriptionError)

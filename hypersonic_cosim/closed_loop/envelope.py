@@ -55,10 +55,10 @@ def host_step(system, step, algorithm, parameters=None):
     return of_cosimulation(results)
 
 
-def integral_option_overrides():
-    """The integral option of the report as the controller FMU's parameters."""
-    from .report import INTEGRAL_OPTION, controller_overrides
-    return controller_overrides(INTEGRAL_OPTION)
+def papers_law_overrides():
+    """The paper's law (the default's options off) as the controller FMU's parameters."""
+    from .report import PAPERS_LAW, controller_overrides
+    return controller_overrides(PAPERS_LAW)
 
 
 def _cells(figures):
@@ -98,7 +98,7 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     system = argv[0] if argv else "build/HypersonicLoop.ssp"
     conditions = [(m, a) for m in MACHS for a in ALTITUDES]
-    laws = {"the paper's": None, "integral option": integral_option_overrides()}
+    laws = {"the default": None, "the paper's": papers_law_overrides()}
     cases = [(law, s, o) for law in laws for s in STEPS for o in ORDERS]
     with ProcessPoolExecutor() as pool:
         grid = list(zip(conditions, pool.map(flight_condition, *zip(*conditions))))

@@ -3,8 +3,8 @@
 ``python -m hypersonic_cosim.closed_loop.report results/results.arrows`` prints, and writes beside
 the results as summary.md, the tables the README quotes: the adaptive
 controller through the FMUs (from the results file) and, in the direct loop,
-the known-model baseline, the same law without adaptation, and the law with
-the integral option of docs/derivation.md section 11.
+the paper's law (the default's options off), the known-model baseline, the
+same law without adaptation, output feedback and sensor noise.
 """
 import sys
 from dataclasses import replace
@@ -18,8 +18,10 @@ from .direct import run
 from .metrics import CHATTER_LIMIT, is_clean, meets_spec, of_cosimulation, of_direct
 from .scenario import Scenario
 
-#: The integral option's settings the README reports (docs/derivation.md, section 11)
-INTEGRAL_OPTION = {"k_I": (0.5, 0.5), "Phi": 14.0}
+#: The paper's law: the default's options off (the integral term, the complementary filters, the blend, the
+#: protection, the centres on the references; docs/fmus/controller.md, "What the default law changes")
+PAPERS_LAW = {"k_I": (0.0, 0.0), "Phi": 10.0, "output_filter": (0.0, 0.0), "blend_rate": (0.0, 0.0),
+              "protection_gain": 0.0, "centre_reference": (0,) * len(winged_cone().network_inputs)}
 #: Output feedback (section 12): only V and h measured, with the integral option and a wider boundary layer
 OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (0.5, 0.5), "Phi": 30.0}
 #: Sensor noise the README reports: standard deviations per 1 ms sample (section 12)
@@ -34,6 +36,8 @@ def controller_overrides(settings, component="controller"):
     for field, value in settings.items():
         if field in per_output:
             overrides.update({f"{component}.{per_output[field]}_{n}": v for n, v in zip(names, value)})
+        elif field == "centre_reference":  # per network input
+            overrides.update({f"{component}.net_centre_reference[{k + 1}]": v for k, v in enumerate(value)})
         else:
             overrides[f"{component}.{field}"] = value
     return overrides
@@ -51,8 +55,8 @@ def with_controller(settings, scenario=None):
     return replace(scenario, controller=replace(scenario.controller, **settings))
 
 
-def with_integral(scenario=None):
-    return with_controller(INTEGRAL_OPTION, scenario)
+def with_papers_law(scenario=None):
+    return with_controller(PAPERS_LAW, scenario)
 
 
 def with_noise(scenario=None, sensors=SENSOR_NOISE):
@@ -94,7 +98,7 @@ def commands_table(rows):
 
 #: the direct-loop baselines the report runs beside the co-simulation: (label, the run)
 BASELINES = (
-    ("adaptive + integral option, direct loop", lambda: run(with_integral())),
+    ("the paper's law (the default's options off), direct loop", lambda: run(with_papers_law())),
     ("known model, direct loop (exact f and mu, estimators off)", lambda: run(Scenario(), "known")),
     ("no adaptation, direct loop (weights frozen at 0)", lambda: run(Scenario(), "frozen")),
     ("output feedback (V, h measured only), direct loop", lambda: run(with_controller(OUTPUT_FEEDBACK))),
