@@ -65,7 +65,8 @@ class HypersonicPlant(TableSlave):
 
     def _refresh_outputs(self):
         sim = self._simulation
-        self.outputs[:] = (*sim.state, *sim.outputs(), sim.elevator, sim.throttle, *sim.measured())
+        outputs = sim.outputs()
+        self.outputs[:] = (*sim.state, *outputs, sim.elevator, sim.throttle, *sim.measured(outputs))
 
     def calculated(self, name):
         if self._simulation is None:
@@ -89,8 +90,8 @@ class HypersonicPlant(TableSlave):
     def core_state(self):
         sim = self._simulation
         return None if sim is None else {"state": list(sim.state), "elevator": sim.elevator, "throttle": sim.throttle,
-                                         "time": sim.time, "noise": list(sim.measurement_noise),
-                                         "generator": sim.noise.get_state()}
+                                         "time": sim.time,
+                                         "sensors": None if sim.sensors is None else sim.sensors.get_state()}
 
     def set_core_state(self, state):
         self._simulation = None
@@ -99,6 +100,6 @@ class HypersonicPlant(TableSlave):
             sim = self._simulation
             sim.state, sim.elevator, sim.throttle = tuple(state["state"]), state["elevator"], state["throttle"]
             sim.time = state["time"]
-            sim.measurement_noise = tuple(state["noise"])
-            sim.noise.set_state(state["generator"])
+            if sim.sensors is not None:
+                sim.sensors.set_state(state["sensors"])
             self._refresh_outputs()

@@ -12,7 +12,7 @@ from .derivatives import outputs
 from .dynamics import STATE_NAMES, rates
 from .errors import EnvelopeError, InvalidInputError, InvalidParameterError
 from .fault import ElevatorFault
-from .sensors import SensorNoise, Sensors
+from .sensors import Sensors, SensorSuite, true_signals
 from .vehicle import VehicleParameters
 
 #: Default largest |alpha| [rad] the model is trusted at: the seed's workspace, 10 deg.
@@ -59,7 +59,7 @@ class PlantSimulation:
     elevator : float or None
         The elevator's deflection at the start [rad] (the trim's); None: wherever the first command puts it.
     sensors : Sensors
-        The sensor noise (:mod:`fmu_plant.sensors`).
+        The sensor suite's parameters (:mod:`fmu_plant.sensors`).
     fault : ElevatorFault
         The elevator fault (:mod:`fmu_plant.fault`); None: none.
     time : float
@@ -70,8 +70,7 @@ class PlantSimulation:
                  max_substep=DEFAULT_MAX_SUBSTEP, actuators=None, elevator=None, sensors=None, fault=None,
                  time=0.0):
         params.check()
-        self.noise = SensorNoise(sensors or Sensors())
-        self.measurement_noise = self.noise.next()  #: the noise on (V, h) at the current point [ft/s, ft]
+        sensors = (sensors or Sensors()).check()
         self.actuators = actuators = (actuators or Actuators()).check()
         if elevator is not None and not abs(elevator) <= actuators.elevator_limit:
             raise InvalidParameterError(f"initial elevator deflection {elevator!r} rad is beyond elevator_limit = "
@@ -101,6 +100,11 @@ class PlantSimulation:
         except EnvelopeError as error:
             raise InvalidParameterError(f"initial state: {error}") from None
         self.state = state
+        #: the sensor suite's state; None while every channel reads its true signal (nothing to keep)
+        self.sensors = SensorSuite(sensors, time, self._true_signals()) if sensors.active() else None
+
+    def _true_signals(self):
+        return true_signals(self.state, self.outputs())
 
     def _check_envelope(self, x):
         """Raise :class:`EnvelopeError` naming the first state out of the model's validity."""
@@ -152,12 +156,14 @@ class PlantSimulation:
                 x = rk4_step(x, (throttle, elevator), params, h)
         self._check_envelope(x)
         self.state, self.elevator, self.throttle, self.time = x, elevator, throttle, end
-        self.measurement_noise = self.noise.next()
+        if self.sensors is not None:
+            self.sensors.advance(end, dt, self._true_signals())
 
-    def measured(self):
-        """(V, h) as the sensors read them at the current point: the state plus the noise [ft/s, ft]."""
-        n_V, n_h = self.measurement_noise
-        return self.state[0] + n_V, self.state[2] + n_h
+    def measured(self, outputs=None):
+        """(V, h, h_dot, V_dot, h_ddot) as the sensors read them at the current point [ft/s, ft, ft/s, ft/s2,
+        ft/s2] (``outputs``: :meth:`outputs` there, if at hand)."""
+        truth = true_signals(self.state, self.outputs() if outputs is None else outputs)
+        return truth if self.sensors is None else self.sensors.read(truth)
 
     def outputs(self):
         """(V', V'', h', h'', h''', Mach, qbar, lift, drag, thrust) at the current state, in one evaluation

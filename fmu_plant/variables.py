@@ -15,6 +15,7 @@ from .configuration import PlantConfiguration
 from .dynamics import STATE_NAMES
 from .errors import InvalidParameterError
 from .fmi.table import Variable, build_record, core_arguments, core_defaults
+from .sensors import CHANNEL_UNITS, CHANNELS
 
 SET_NAMES = tuple(COEFFICIENT_SETS)
 _DEFAULTS = core_defaults(PlantConfiguration())
@@ -30,6 +31,19 @@ def _parameter(name, unit, description, field, index=None, minimum=None, maximum
 
 def _vehicle(name, unit, description, minimum=0.0):
     return _parameter(name, unit, description, f"vehicle.{name}", minimum=minimum)
+
+
+def _sensor_parameters():
+    """Each sensor channel's noise, bias, lag and sample period (:mod:`fmu_plant.sensors`), channel by channel."""
+    for k, (channel, unit) in enumerate(zip(CHANNELS, CHANNEL_UNITS)):
+        output = f"{channel}_measured"
+        yield _parameter(f"{channel}_noise", unit, f"Standard deviation of the white noise on {output}, per "
+                         "sample (0: none)", "sensors.noise", k, minimum=0.0)
+        yield _parameter(f"{channel}_bias", unit, f"Constant bias of {output}", "sensors.bias", k)
+        yield _parameter(f"{channel}_lag", "s", f"Time constant of the first-order lag {output} reads {channel} "
+                         "through (0: none)", "sensors.lag", k, minimum=0.0)
+        yield _parameter(f"{channel}_sample_period", "s", f"Time between samples of {output}, held in between "
+                         "(0: a sample at every communication point)", "sensors.sample_period", k, minimum=0.0)
 
 
 _SET_LIST = ", ".join(f"{i}: {name}" for i, name in enumerate(SET_NAMES))
@@ -70,10 +84,7 @@ PARAMETERS = (
                "actuators.throttle_min", minimum=0.0),
     _parameter("throttle_max", "1", "Largest throttle command reaching the engine (1: stoichiometric fuelling)",
                "actuators.throttle_max", minimum=0.0),
-    _parameter("V_noise", "ft/s", "Standard deviation of the white noise on V_measured, per communication point "
-               "(0: none)", "sensors.V_noise", minimum=0.0),
-    _parameter("h_noise", "ft", "Standard deviation of the white noise on h_measured, per communication point "
-               "(0: none)", "sensors.h_noise", minimum=0.0),
+    *_sensor_parameters(),
     _parameter("noise_seed", "1", "Seed of the sensor noise (reproducible runs)", "sensors.seed", minimum=0,
                maximum=2**31 - 1, kind="Integer"),
     _parameter("max_substep", "s", "Largest internal RK4 step", "max_substep", minimum=0.0),
@@ -114,8 +125,9 @@ OUTPUTS = (
     Variable("thrust", "output", "lbf", "Thrust force"),
     Variable("delta_e_actual", "output", "rad", "Elevator deflection applied (within the deflection and rate limits)"),
     Variable("beta_c_actual", "output", "1", "Throttle command applied (within [throttle_min, throttle_max])"),
-    Variable("V_measured", "output", "ft/s", "V as its sensor reads it: V plus white noise of V_noise"),
-    Variable("h_measured", "output", "ft", "h as its sensor reads it: h plus white noise of h_noise"),
+    *(Variable(f"{channel}_measured", "output", unit, f"{channel} as its sensor reads it: through the lag "
+               f"{channel}_lag, sampled every {channel}_sample_period, plus {channel}_bias and white noise of "
+               f"{channel}_noise") for channel, unit in zip(CHANNELS, CHANNEL_UNITS)),
 )
 
 VARIABLES = PARAMETERS + CALCULATED_PARAMETERS + INPUTS + OUTPUTS

@@ -108,7 +108,8 @@ def test_output_interval_and_selection_sample_the_same_run(system, paper_run):
                                   "plant.beta", "plant.beta_dot", "plant.V_dot", "plant.V_ddot", "plant.h_dot",
                                   "plant.h_ddot", "plant.h_dddot", "plant.Mach", "plant.qbar", "plant.lift",
                                   "plant.drag", "plant.thrust", "plant.delta_e_actual", "plant.beta_c_actual",
-                                  "plant.V_measured", "plant.h_measured", "controller.delta_e")
+                                  "plant.V_measured", "plant.h_measured", "plant.h_dot_measured",
+                                  "plant.V_dot_measured", "plant.h_ddot_measured", "controller.delta_e")
     assert len(chosen) == 201
     full = paper_run[:2001:10]
     for name in chosen.dtype.names:
@@ -166,7 +167,7 @@ def test_command_line_run_and_convert(system, tmp_path):
     done = subprocess.run([COMMAND, "run", str(system), "--stop-time", "0.5", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert "501 rows x 47 signals" in done.stdout and (tmp_path / "results.arrows").exists()
+    assert "501 rows x 50 signals" in done.stdout and (tmp_path / "results.arrows").exists()
     converted = subprocess.run([COMMAND, "convert", str(tmp_path / "results.arrows"), str(tmp_path / "r.csv")],
                                capture_output=True, text=True, timeout=300)
     assert converted.returncode == 0, converted.stderr

@@ -74,7 +74,7 @@ def test_validates_and_has_the_pythonfmu_plants_variables(native_fmu, plant_fmu)
     # sources for other platforms: the build description (FMI 3.0 schema, as FMI 2.0.4 adopted it) validates
     configuration, = read_build_description(str(native_fmu), validate=True)
     assert configuration.sourceFileSets[0].sourceFiles == md.buildConfigurations[0].sourceFileSets[0].sourceFiles \
-        == ["plant_equations_generated.c", "plant_model.c", "plant_fmi2.c"]
+        == ["plant_equations_generated.c", "plant_sensors.c", "plant_model.c", "plant_fmi2.c"]
 
 
 def _inputs(point, k):
@@ -206,7 +206,6 @@ def test_the_statuses_before_a_discard_and_those_a_synchronous_slave_has_not(nat
     ("coefficient_set", 7, "coefficient_set = 7 is not one of 0..1"),
     ("dV0", -20_000.0, "initial state: V = -4939.715 ft/s must be > 0"),
     ("max_substep", 0.0, "max_substep = 0.0 must be finite and > 0"),
-    ("V_noise", 0.5, "V_noise = 0.5 ft/s: the native plant has no sensor noise"),
 ])
 def test_invalid_parameters_fail_initialization_with_reason(native_fmu, name, value, reason):
     with Slave(native_fmu, parameters={name: value}) as fmu:

@@ -13,7 +13,7 @@ def system(built_fmus):
 
 def test_results_larger_than_memory_are_refused(system):
     with pytest.raises(SystemDescriptionError, match=r"^the results would take .* GB of memory \(1000000000002 rows "
-                                                     r"x 48 values\), more than this machine's"):
+                                                     r"x 51 values\), more than this machine's"):
         simulate_ssp(system, stop_time=1e9)
 
 
@@ -22,7 +22,7 @@ def test_results_larger_than_the_disk_are_refused_and_nothing_is_written(system,
     assert main(["run", str(system), "--stop-time", "1e12", "--out", str(out)]) == 2
     message = capsys.readouterr().err
     assert message.startswith("hypersonic-cosim: refused: the results would take up to ") and message.count("\n") == 1
-    assert "rows x 48 values), and" in message and "GB free: record fewer signals" in message
+    assert "rows x 51 values), and" in message and "GB free: record fewer signals" in message
     assert not (out / "results.arrows").exists()
 
 

@@ -65,8 +65,12 @@ def _plant_expected():
                     elevator_limit=ANGLE, elevator_rate_limit=per_time(ANGLE), throttle_min=ONE, throttle_max=ONE,
                     # C_M(delta_e) = f c_e (delta_e - alpha) from the fault's time on: f a factor
                     elevator_fault_time=TIME, elevator_fault_factor=ONE, delta_e_actual=ANGLE, beta_c_actual=ONE,
-                    V_noise=VELOCITY, h_noise=LENGTH, noise_seed=ONE,
-                    V_measured=VELOCITY, h_measured=LENGTH)
+                    noise_seed=ONE)
+    # the sensors: each channel's noise, bias and reading in its own unit, its lag and sample period a time
+    for channel, unit in (("V", VELOCITY), ("h", LENGTH), ("h_dot", VELOCITY), ("V_dot", per_time(LENGTH, 2)),
+                          ("h_ddot", per_time(LENGTH, 2))):
+        expected.update({f"{channel}_noise": unit, f"{channel}_bias": unit, f"{channel}_measured": unit,
+                         f"{channel}_lag": TIME, f"{channel}_sample_period": TIME})
     return expected
 
 

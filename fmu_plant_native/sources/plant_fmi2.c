@@ -68,6 +68,13 @@ static int start(model_data *m, char reason[MODEL_REASON]) {
                  "elevator_fault_factor = 1 or use Co-Simulation", text);
         return -1;
     }
+    /* the sensors sample, lag and draw at communication points, which Model Exchange has none of */
+    if (m->interface == MODEL_MODEL_EXCHANGE && m->sim.sensing) {
+        snprintf(reason, MODEL_REASON, "invalid parameters: the native plant's Model Exchange has no sensor suite "
+                 "(its channels sample, lag and draw noise at communication points): set every sensor "
+                 "parameter (noise, bias, lag, sample period) to 0 or use Co-Simulation");
+        return -1;
+    }
     m->started = 1;
     return 0;
 }
@@ -118,8 +125,7 @@ static double computed(const model_data *m, unsigned vr) {
     switch (vr) {
     case VR_delta_e_actual: return elevator;
     case VR_beta_c_actual: return throttle;
-    case VR_V_measured: return sim->state[0];  /* noise-free: a nonzero noise is refused at initialization */
-    default: return sim->state[2];             /* h_measured */
+    default: return plant_measured(sim, (int)vr - VR_V_measured);  /* V_measured ... h_ddot_measured */
     }
 }
 

@@ -7,8 +7,8 @@
 #include "plant_model.h"
 
 #define PLANT_MODEL_IDENTIFIER "HypersonicPlantNative"
-#define PLANT_GUID "{d86173b5-1f8c-51d3-aa15-60fef0230e5a}"
-#define PLANT_VARIABLES 67
+#define PLANT_GUID "{f626729f-a717-5e20-9d87-9869a82e72e0}"
+#define PLANT_VARIABLES 88
 
 /* value references: the table's order */
 #define VR_mass 0
@@ -41,46 +41,67 @@
 #define VR_throttle_min 27
 #define VR_throttle_max 28
 #define VR_V_noise 29
-#define VR_h_noise 30
-#define VR_noise_seed 31
-#define VR_max_substep 32
-#define VR_V_trim 33
-#define VR_alpha_trim 34
-#define VR_beta_trim 35
-#define VR_delta_e_trim 36
-#define VR_beta_c 37
-#define VR_delta_e 38
-#define VR_V 39
-#define VR_gamma 40
-#define VR_h 41
-#define VR_alpha 42
-#define VR_q 43
-#define VR_beta 44
-#define VR_beta_dot 45
-#define VR_V_dot 46
-#define VR_V_ddot 47
-#define VR_h_dot 48
-#define VR_h_ddot 49
-#define VR_h_dddot 50
-#define VR_Mach 51
-#define VR_qbar 52
-#define VR_lift 53
-#define VR_drag 54
-#define VR_thrust 55
-#define VR_delta_e_actual 56
-#define VR_beta_c_actual 57
-#define VR_V_measured 58
-#define VR_h_measured 59
-#define VR_der_V 60
-#define VR_der_gamma 61
-#define VR_der_h 62
-#define VR_der_alpha 63
-#define VR_der_q 64
-#define VR_der_beta 65
-#define VR_der_beta_dot 66
+#define VR_V_bias 30
+#define VR_V_lag 31
+#define VR_V_sample_period 32
+#define VR_h_noise 33
+#define VR_h_bias 34
+#define VR_h_lag 35
+#define VR_h_sample_period 36
+#define VR_h_dot_noise 37
+#define VR_h_dot_bias 38
+#define VR_h_dot_lag 39
+#define VR_h_dot_sample_period 40
+#define VR_V_dot_noise 41
+#define VR_V_dot_bias 42
+#define VR_V_dot_lag 43
+#define VR_V_dot_sample_period 44
+#define VR_h_ddot_noise 45
+#define VR_h_ddot_bias 46
+#define VR_h_ddot_lag 47
+#define VR_h_ddot_sample_period 48
+#define VR_noise_seed 49
+#define VR_max_substep 50
+#define VR_V_trim 51
+#define VR_alpha_trim 52
+#define VR_beta_trim 53
+#define VR_delta_e_trim 54
+#define VR_beta_c 55
+#define VR_delta_e 56
+#define VR_V 57
+#define VR_gamma 58
+#define VR_h 59
+#define VR_alpha 60
+#define VR_q 61
+#define VR_beta 62
+#define VR_beta_dot 63
+#define VR_V_dot 64
+#define VR_V_ddot 65
+#define VR_h_dot 66
+#define VR_h_ddot 67
+#define VR_h_dddot 68
+#define VR_Mach 69
+#define VR_qbar 70
+#define VR_lift 71
+#define VR_drag 72
+#define VR_thrust 73
+#define VR_delta_e_actual 74
+#define VR_beta_c_actual 75
+#define VR_V_measured 76
+#define VR_h_measured 77
+#define VR_h_dot_measured 78
+#define VR_V_dot_measured 79
+#define VR_h_ddot_measured 80
+#define VR_der_V 81
+#define VR_der_gamma 82
+#define VR_der_h 83
+#define VR_der_alpha 84
+#define VR_der_q 85
+#define VR_der_beta 86
+#define VR_der_beta_dot 87
 
 #define PLANT_FIRST_OUTPUT VR_V
-#define PLANT_OUTPUTS 21
+#define PLANT_OUTPUTS 24
 #define PLANT_FIRST_DERIVATIVE VR_der_V
 
 static const char *const PLANT_NAMES[PLANT_VARIABLES] = {
@@ -114,7 +135,25 @@ static const char *const PLANT_NAMES[PLANT_VARIABLES] = {
     "throttle_min",
     "throttle_max",
     "V_noise",
+    "V_bias",
+    "V_lag",
+    "V_sample_period",
     "h_noise",
+    "h_bias",
+    "h_lag",
+    "h_sample_period",
+    "h_dot_noise",
+    "h_dot_bias",
+    "h_dot_lag",
+    "h_dot_sample_period",
+    "V_dot_noise",
+    "V_dot_bias",
+    "V_dot_lag",
+    "V_dot_sample_period",
+    "h_ddot_noise",
+    "h_ddot_bias",
+    "h_ddot_lag",
+    "h_ddot_sample_period",
     "noise_seed",
     "max_substep",
     "V_trim",
@@ -144,6 +183,9 @@ static const char *const PLANT_NAMES[PLANT_VARIABLES] = {
     "beta_c_actual",
     "V_measured",
     "h_measured",
+    "h_dot_measured",
+    "V_dot_measured",
+    "h_ddot_measured",
     "der(V)",
     "der(gamma)",
     "der(h)",
@@ -186,12 +228,33 @@ static const model_causality PLANT_CAUSALITY[PLANT_VARIABLES] = {
     MODEL_PARAMETER,
     MODEL_PARAMETER,
     MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
+    MODEL_PARAMETER,
     MODEL_CALCULATED,
     MODEL_CALCULATED,
     MODEL_CALCULATED,
     MODEL_CALCULATED,
     MODEL_INPUT,
     MODEL_INPUT,
+    MODEL_OUTPUT,
+    MODEL_OUTPUT,
+    MODEL_OUTPUT,
     MODEL_OUTPUT,
     MODEL_OUTPUT,
     MODEL_OUTPUT,
@@ -254,7 +317,28 @@ static const model_type PLANT_TYPES[PLANT_VARIABLES] = {
     MODEL_REAL,
     MODEL_REAL,
     MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
     MODEL_INTEGER,
+    MODEL_REAL,
+    MODEL_REAL,
+    MODEL_REAL,
     MODEL_REAL,
     MODEL_REAL,
     MODEL_REAL,
@@ -325,6 +409,24 @@ static const double PLANT_START[PLANT_VARIABLES] = {
     0.0,
     0.0,
     0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
     0.001,
     NAN,
     NAN,
@@ -332,6 +434,9 @@ static const double PLANT_START[PLANT_VARIABLES] = {
     NAN,
     0.17618281678876013,
     -0.006946615794131599,
+    NAN,
+    NAN,
+    NAN,
     NAN,
     NAN,
     NAN,
@@ -397,10 +502,28 @@ static void plant_configuration_from(const double *values, plant_configuration *
     c->fault.factor = values[26];  /* elevator_fault_factor */
     c->actuators.throttle_min = values[27];  /* throttle_min */
     c->actuators.throttle_max = values[28];  /* throttle_max */
-    c->sensors.V_noise = values[29];  /* V_noise */
-    c->sensors.h_noise = values[30];  /* h_noise */
-    c->sensors.seed = values[31];  /* noise_seed */
-    c->max_substep = values[32];  /* max_substep */
+    c->sensors.noise[0] = values[29];  /* V_noise */
+    c->sensors.bias[0] = values[30];  /* V_bias */
+    c->sensors.lag[0] = values[31];  /* V_lag */
+    c->sensors.sample_period[0] = values[32];  /* V_sample_period */
+    c->sensors.noise[1] = values[33];  /* h_noise */
+    c->sensors.bias[1] = values[34];  /* h_bias */
+    c->sensors.lag[1] = values[35];  /* h_lag */
+    c->sensors.sample_period[1] = values[36];  /* h_sample_period */
+    c->sensors.noise[2] = values[37];  /* h_dot_noise */
+    c->sensors.bias[2] = values[38];  /* h_dot_bias */
+    c->sensors.lag[2] = values[39];  /* h_dot_lag */
+    c->sensors.sample_period[2] = values[40];  /* h_dot_sample_period */
+    c->sensors.noise[3] = values[41];  /* V_dot_noise */
+    c->sensors.bias[3] = values[42];  /* V_dot_bias */
+    c->sensors.lag[3] = values[43];  /* V_dot_lag */
+    c->sensors.sample_period[3] = values[44];  /* V_dot_sample_period */
+    c->sensors.noise[4] = values[45];  /* h_ddot_noise */
+    c->sensors.bias[4] = values[46];  /* h_ddot_bias */
+    c->sensors.lag[4] = values[47];  /* h_ddot_lag */
+    c->sensors.sample_period[4] = values[48];  /* h_ddot_sample_period */
+    c->sensors.seed = values[49];  /* noise_seed */
+    c->max_substep = values[50];  /* max_substep */
 }
 
 

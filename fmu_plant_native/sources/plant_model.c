@@ -75,37 +75,6 @@ static int check_actuators(const plant_actuators *a, char *reason) {
     return 0;
 }
 
-/* Sensors.check, then what the native plant cannot do: numpy's PCG64 normal draws are not reproduced in C,
- * so a noise it could not make bit for bit like HypersonicPlant.fmu is refused rather than made differently */
-static int check_sensors(const plant_sensors *s, char *reason) {
-    static const char *const names[2] = {"V_noise", "h_noise"};
-    static const char *const units[2] = {"ft/s", "ft"};
-    const double *values = &s->V_noise;
-    char text[32];
-    int k;
-    for (k = 0; k < 2; k++) {
-        model_repr(values[k], text);
-        if (!(isfinite(values[k]) && values[k] >= 0)) {
-            snprintf(reason, PLANT_REASON, "%s = %s must be finite and >= 0", names[k], text);
-            return -1;
-        }
-    }
-    if (!(s->seed >= 0 && s->seed < 2147483648.0)) {
-        snprintf(reason, PLANT_REASON, "noise seed = %.0f must be an integer in [0, 2^31)", s->seed);
-        return -1;
-    }
-    for (k = 0; k < 2; k++) {
-        if (values[k] != 0.0) {
-            model_repr(values[k], text);
-            snprintf(reason, PLANT_REASON, "%s = %s %s: the native plant has no sensor noise (its generator, "
-                     "numpy's PCG64, is in HypersonicPlant.fmu only); set V_noise = h_noise = 0 or use "
-                     "HypersonicPlant.fmu", names[k], text, units[k]);
-            return -1;
-        }
-    }
-    return 0;
-}
-
 /* the trim's condition and its residual (V', gamma', q') of the unknowns (alpha, beta, delta_e) */
 static void trim_condition(double speed, double altitude, const double unknowns[3], double x[7], double u[2]) {
     x[0] = speed; x[1] = 0.0; x[2] = altitude; x[3] = unknowns[0]; x[4] = 0.0; x[5] = unknowns[1]; x[6] = 0.0;
@@ -277,7 +246,7 @@ int plant_start(const plant_configuration *c, double time, plant_trim_point *poi
                  "[%s, %s]", t, a, b);
         return -1;
     }
-    if (check_sensors(&c->sensors, reason)) return -1;
+    if (plant_sensors_check(&c->sensors, reason)) return -1;
     if (!(fabs(point->inputs[1]) <= c->actuators.elevator_limit)) {
         model_repr(point->inputs[1], t);
         model_repr(c->actuators.elevator_limit, a);
@@ -311,7 +280,23 @@ int plant_start(const plant_configuration *c, double time, plant_trim_point *poi
     }
     sim->elevator = point->inputs[1];
     sim->throttle = plant_applied_throttle(&c->actuators, sim->state[5]);
+    sim->sensing = plant_sensors_any_active(&c->sensors);
+    if (sim->sensing) {
+        double out[10], truth[PLANT_CHANNELS];
+        plant_outputs(sim, sim->state, out);
+        plant_true_signals(sim->state, out, truth);
+        plant_sensors_start(&sim->sensors, &c->sensors, time, truth);
+    }
     return 0;
+}
+
+double plant_measured(const plant_simulation *sim, int channel) {
+    double out[10], truth[PLANT_CHANNELS];
+    if (sim->sensing && sim->sensors.active[channel]) return sim->sensors.held[channel];
+    if (channel < 2) return sim->state[channel == 0 ? 0 : 2];  /* V, h: states, no outputs to evaluate */
+    plant_outputs(sim, sim->state, out);
+    plant_true_signals(sim->state, out, truth);
+    return truth[channel];
 }
 
 void plant_rates(const plant_simulation *sim, const double x[7], double throttle, double elevator, double out[7]) {
@@ -391,6 +376,12 @@ int plant_step(plant_simulation *sim, double beta_c, double delta_e, double dt, 
     sim->elevator = elevator;
     sim->throttle = u[0];
     sim->time = end;
+    if (sim->sensing) {
+        double out[10], truth[PLANT_CHANNELS];
+        plant_outputs(sim, sim->state, out);
+        plant_true_signals(sim->state, out, truth);
+        plant_sensors_advance(&sim->sensors, end, dt, truth);
+    }
     return 0;
 }
 

@@ -10,16 +10,12 @@
 
 #include <stddef.h>
 #include "plant_equations_generated.h"
+#include "plant_sensors.h"
 
 /* fmu_plant.actuators.Actuators */
 typedef struct {
     double elevator_limit, elevator_rate_limit, throttle_min, throttle_max;
 } plant_actuators;
-
-/* fmu_plant.sensors.Sensors: the native plant reads V and h without noise (see plant_start) */
-typedef struct {
-    double V_noise, h_noise, seed;
-} plant_sensors;
 
 /* fmu_plant.fault.ElevatorFault */
 typedef struct {
@@ -52,6 +48,8 @@ typedef struct {
     double elevator;   /* the applied deflection [rad] */
     double throttle;   /* the applied throttle command [-] */
     double time;       /* [s]: the start time plus the steps taken (a running sum, as in Python) */
+    int sensing;       /* a sensor channel is active: the suite is kept (PlantSimulation.sensors is not None) */
+    plant_sensor_suite sensors;
 } plant_simulation;
 
 /* room for any reason the core gives */
@@ -70,6 +68,9 @@ int plant_step(plant_simulation *sim, double beta_c, double delta_e, double dt, 
 
 /* 0 where x is inside the model's validity, else -1 with the reason (PlantSimulation._check_envelope). */
 int plant_check_envelope(const plant_simulation *sim, const double x[7], char reason[PLANT_REASON]);
+
+/* The sensor channel's reading at the current point (PlantSimulation.measured). */
+double plant_measured(const plant_simulation *sim, int channel);
 
 /* The ten outputs beyond the state at x (fmu_plant.derivatives.outputs). */
 void plant_outputs(const plant_simulation *sim, const double x[7], double out[10]);

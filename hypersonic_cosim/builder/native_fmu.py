@@ -47,7 +47,7 @@ from .native_interface import (
 from .package import CAPABILITIES, FmuBuildError
 
 #: the translation units, in the order they are listed
-SOURCE_FILES = ("plant_equations_generated.c", "plant_model.c", "plant_fmi2.c")
+SOURCE_FILES = ("plant_equations_generated.c", "plant_sensors.c", "plant_model.c", "plant_fmi2.c")
 REFERENCE_SOURCE_FILES = ("reference_core.c", "reference_fmi2.c")
 #: the FMI 2.0 headers the layer includes (the standard's, as fmpy ships them)
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")

@@ -22,17 +22,20 @@ COLUMNS = ("time", "V", "gamma", "h", "alpha", "q", "beta", "beta_dot", "V_d", "
 
 def controller_inputs(plant, t, velocity, altitude):
     """What the controller reads at time t: (measured outputs and derivatives, commanded derivatives, network
-    input). V and h as their sensors read them (plant.measured: the state plus the sensors' noise, 0 by default),
-    in the measurements and among the network inputs, as the SSP system wires them."""
-    network = network_input(plant)
-    V, h = network[0], network[2]
-    V_1, V_2, h_1, h_2, h_3 = plant.output_derivatives()
-    return ([V, V_1, V_2], [h, h_1, h_2, h_3]), (velocity.derivatives(t), altitude.derivatives(t)), network
+    input), as the SSP system wires them: V, h, h_dot, V_dot and h_ddot as the sensors read them (plant.measured:
+    the true values by default, fmu_plant.sensors), V_ddot and h_dddot the plant's own; V and h among the network
+    inputs."""
+    outputs = plant.outputs()
+    V, h, h_1, V_1, h_2 = plant.measured(outputs)
+    V_2, h_3 = outputs[1], outputs[4]
+    x = plant.state
+    return ([V, V_1, V_2], [h, h_1, h_2, h_3]), (velocity.derivatives(t), altitude.derivatives(t)), \
+        (V, x[1], h, *x[3:])
 
 
 def network_input(plant):
     """The state the networks take: the plant's, with V and h as their sensors read them."""
-    V, h = plant.measured()
+    V, h = plant.measured()[:2]
     x = plant.state
     return (V, x[1], h, *x[3:])
 

@@ -11,7 +11,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from hypersonic_cosim.fmu_controller.description import PER_OUTPUT, winged_cone
-from hypersonic_cosim.fmu_plant.sensors import Sensors
+from hypersonic_cosim.fmu_plant.sensors import CHANNELS, Sensors
 from hypersonic_cosim.master.results import read_results
 
 from .direct import run
@@ -25,7 +25,7 @@ PAPERS_LAW = {"k_I": (0.0, 0.0), "Phi": 10.0, "output_filter": (0.0, 0.0), "blen
 #: Output feedback (section 12): only V and h measured, with the integral option and a wider boundary layer
 OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (0.5, 0.5), "Phi": 30.0}
 #: Sensor noise the README reports: standard deviations per 1 ms sample (section 12)
-SENSOR_NOISE = Sensors(V_noise=0.05, h_noise=0.1, seed=1)
+SENSOR_NOISE = Sensors(noise=(0.05, 0.1, 0.0, 0.0, 0.0), seed=1)
 
 
 def controller_overrides(settings, component="controller"):
@@ -43,9 +43,10 @@ def controller_overrides(settings, component="controller"):
     return overrides
 
 
-def noise_overrides(sensors=SENSOR_NOISE, component="plant"):
-    """``sensors`` as the plant FMU's parameter overrides."""
-    return {f"{component}.V_noise": sensors.V_noise, f"{component}.h_noise": sensors.h_noise,
+def sensor_overrides(sensors=SENSOR_NOISE, component="plant"):
+    """``sensors`` as the plant FMU's parameter overrides: the seed and every entry that is not 0."""
+    return {**{f"{component}.{channel}_{field}": value for field in ("noise", "bias", "lag", "sample_period")
+               for channel, value in zip(CHANNELS, getattr(sensors, field)) if value != 0.0},
             f"{component}.noise_seed": sensors.seed}
 
 
