@@ -77,6 +77,12 @@ class Signals(NamedTuple):
     law_terms: InputTerms  #: the surfaces and known terms the law used (with the integral term, if any)
 
 
+def _filtered_orders(r):
+    """How many of an output's r measured derivatives its complementary filters take in: all below the
+    highest, y^(r-1), which carries them (y alone for r = 1)."""
+    return max(1, r - 1)
+
+
 def _check_finite(name, values):
     if math.isfinite(sum(values)):  # one test for the usual case; a huge finite sum overflowing only costs a look
         return
@@ -112,7 +118,8 @@ class AdaptiveSlidingController:
         extra = p.differentiator_extra_order
         self.differentiators = tuple(Differentiator(r - 1 + extra, L) if r - 1 + extra > 0 else None
                                      for r, L in zip(p.relative_degrees, p.lipschitz)) if p.measurement else ()
-        #: with output_filter (and the derivatives supplied): the complementary filters' y^_i, None before a step
+        #: with output_filter (and the derivatives supplied): per output, the complementary filters' y^ of its
+        #: orders 0 ... max(1, r - 1) - 1; None before a step
         self._filtering = any(p.output_filter) and not p.measurement
         self.filtered = None
         self.elapsed = 0.0  #: the time since the first step [s]: the blend's clock
@@ -165,10 +172,10 @@ class AdaptiveSlidingController:
 
     def _surfaces(self, outputs, references):
         errors, S, v = [], [], []
-        if self._filtering and self.filtered is not None:  # y_i -> y^_i, the derivatives as supplied
-            for i in range(len(outputs)):
-                _check_finite(f"y{i + 1}", outputs[i][:1])  # the measurement the filter takes in next
-            outputs = [(y_hat, *y[1:]) if kappa else y
+        if self._filtering and self.filtered is not None:  # y_i, ..., y_i^(n-1) -> their y^, y^(r-1) as supplied
+            for i, y_hat in enumerate(self.filtered):
+                _check_finite(f"y{i + 1}", outputs[i][:len(y_hat)])  # the measurements the filters take in next
+            outputs = [(*y_hat, *y[len(y_hat):]) if kappa else y
                        for y, y_hat, kappa in zip(outputs, self.filtered, self.params.output_filter)]
         if self.differentiators:
             for i in range(len(outputs)):
@@ -373,15 +380,20 @@ class AdaptiveSlidingController:
         self.theta_mu = tuple(w + s * g for w, g in zip(self.theta_mu, g_mu))
 
     def _filter_step(self, samples, dt):
-        """y^(k+1) = y^(k) + sum_(j=1)^(r-1) dt^j/j! y^(j)(k) + kappa dt (y(k) - y^(k)) per filtered output
-        (y^ starts at the first sample): the supplied derivatives carry y^ over the step, so an exact y passes
-        with no lag, and the measured y only corrects y^'s drift, its noise through kappa / (s + kappa)
-        (docs/derivation.md, section 12)."""
-        previous = self.filtered or tuple(y[0] for y in samples)
+        """Per filtered output and order i < n = max(1, r - 1): y^_i(k+1) = y^_i(k) + sum_(j=1)^(r-1-i)
+        dt^j/j! y^(i+j)(k) + kappa dt (y^(i)(k) - y^_i(k)) (y^ starts at the first sample): the supplied higher
+        derivatives carry each y^_i over the step, so an exact signal passes with no lag, and the measured
+        y^(i) only corrects y^_i's drift, its noise through kappa / (s + kappa); the highest supplied
+        derivative, y^(r-1), is taken as it is (docs/derivation.md, section 12)."""
+        previous = self.filtered or tuple(tuple(y[:_filtered_orders(len(y))]) for y in samples)
         stepped = []
         for y, y_hat, kappa in zip(samples, previous, self.params.output_filter):
-            taylor = fsum([dt ** j / math.factorial(j) * y[j] for j in range(1, len(y))])
-            stepped.append(y_hat + taylor + kappa * dt * (y[0] - y_hat) if kappa else y[0])
+            if not kappa:
+                stepped.append(tuple(y[:len(y_hat)]))
+                continue
+            stepped.append(tuple(
+                y_hat[i] + fsum([dt ** j / math.factorial(j) * y[i + j] for j in range(1, len(y) - i)])
+                + kappa * dt * (y[i] - y_hat[i]) for i in range(len(y_hat))))
         return tuple(stepped)
 
     # -- state ------------------------------------------------------------
@@ -400,7 +412,8 @@ class AdaptiveSlidingController:
                 "previous_command": None if self.previous_command is None else list(self.previous_command),
                 "last_step": self.last_step, "integral": list(self.integral),
                 "differentiators": [None if d is None or d.z is None else list(d.z) for d in self.differentiators],
-                "filtered": None if self.filtered is None else list(self.filtered), "elapsed": self.elapsed,
+                "filtered": None if self.filtered is None else [list(y) for y in self.filtered],
+                "elapsed": self.elapsed,
                 "blend": None if self.blend is None else [list(c) for c in self.blend],
                 "previous_excess": self.previous_excess}
 
@@ -417,7 +430,7 @@ class AdaptiveSlidingController:
             if d is not None:
                 d.z = None if z is None else tuple(float(x) for x in z)
         filtered = state["filtered"]
-        self.filtered = None if filtered is None else tuple(float(y) for y in filtered)
+        self.filtered = None if filtered is None else tuple(tuple(float(y) for y in f) for f in filtered)
         self.elapsed = float(state["elapsed"])
         blend = state["blend"]
         self.blend = None if blend is None else tuple(tuple(float(x) for x in c) for c in blend)

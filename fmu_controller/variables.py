@@ -156,9 +156,10 @@ def controller_table(description):
                           "L": (per_second(o.unit, o.relative_degree + extra), f"Lipschitz constant L >= sup "
                                 f"|{o.name}^({o.relative_degree + extra})| of the {o.name} differentiator (order "
                                 f"{o.relative_degree - 1 + extra}; used with measurement = 1, > 0 there)"),
-                          "filter_crossover": ("1/s", f"Crossover kappa of the complementary filter on the measured "
-                                               f"{o.name} with its supplied derivatives (measurement = 0; 0: "
-                                               f"{o.name} as measured, the paper's law)"),
+                          "filter_crossover": ("1/s", f"Crossover kappa of the complementary filters on the measured "
+                                               f"{o.name} and its supplied derivatives below the highest, each "
+                                               f"carried by the next ones (measurement = 0; 0: as measured, the "
+                                               f"paper's law)"),
                           "blend_rate": ("1/s", f"Rate a of the blend p, (d/dt + a)^{o.relative_degree} p = 0 "
                                          f"through the first step's {o.name} errors: the {o.name} surface on e - p "
                                          f"starts at zero (0: the paper's surface)")}[key]

@@ -328,8 +328,8 @@ def test_a_centre_on_the_reference_follows_the_flight():
 
 
 def _filtered(kappa, altitudes, step):
-    """The complementary filter's h^(k+1) along ``altitudes`` (h and its first three derivatives at each t_k),
-    through the core's own step (the V channel held at rest)."""
+    """The complementary filters' (h^, h'^, h''^)(k+1) along ``altitudes`` (h and its first three derivatives at
+    each t_k), through the core's own step (the V channel held at rest)."""
     core = AdaptiveSlidingController(replace(winged_cone().parameters(), output_filter=(kappa, kappa)))
     estimates = []
     for h in altitudes:
@@ -339,28 +339,33 @@ def _filtered(kappa, altitudes, step):
 
 
 def test_the_complementary_filter_passes_an_exact_signal_without_lag_and_its_noise_through_kappa():
-    """y^(k+1) = y^(k) + sum_j h^j/j! y^(j)(k) + kappa h (y(k) - y^(k)) (docs/derivation.md, section 12): a cubic
-    with its exact derivatives is carried exactly (the Taylor sum is exact to degree r - 1 = 3), whatever kappa;
-    white noise of sigma on y with zero derivatives leaves sigma sqrt(kappa h / (2 - kappa h)) (the first-order
-    recursion's stationary variance), and an offset decays as (1 - kappa h)^k."""
+    """y^_i(k+1) = y^_i(k) + sum_j h^j/j! y^(i+j)(k) + kappa h (y^(i)(k) - y^_i(k)) for i < r - 1
+    (docs/derivation.md, section 12): a cubic with its exact derivatives is carried exactly in every order (the
+    Taylor sum of order i is exact to degree r - 1 - i, the degree of the cubic's i-th derivative), whatever
+    kappa; white noise of sigma on any filtered order with the others at rest leaves sigma sqrt(kappa h / (2 -
+    kappa h)) on its estimate (the first-order recursion's stationary variance), and an offset decays as
+    (1 - kappa h)^k."""
     step = 1e-3
     t = np.arange(3001) * step
     cubic = np.column_stack([30.0 * t - 4.0 * t**2 + 0.5 * t**3, 30.0 - 8.0 * t + 1.5 * t**2, -8.0 + 3.0 * t,
                              np.full_like(t, 3.0)])
     for kappa in (0.3, 3.0):
-        assert np.abs(_filtered(kappa, cubic[:-1], step) - cubic[1:, 0]).max() < 1e-11
-    # kappa h = 0.03 (a 33-step time constant): 9,000 independent samples of the noise, its std within 1.5 %
+        assert np.abs(_filtered(kappa, cubic[:-1], step) - cubic[1:, :3]).max() < 1e-11
+    # kappa h = 0.03 (a 33-step time constant): 9,000 independent samples of the noise, its std within 5 %
     kappa, sigma = 30.0, 2.0
     noise = np.random.default_rng(7).normal(0.0, sigma, 300_000)
-    estimates = _filtered(kappa, [(n, 0.0, 0.0, 0.0) for n in noise], step)
-    expected = sigma * math.sqrt(kappa * step / (2 - kappa * step))  # 0.247 ft of 2 ft
-    assert np.std(estimates[1000:]) == pytest.approx(expected, rel=0.05)
+    expected = sigma * math.sqrt(kappa * step / (2 - kappa * step))  # 0.247 of 2
+    for order in (0, 2):
+        samples = np.zeros((noise.size, 4))
+        samples[:, order] = noise
+        estimates = _filtered(kappa, samples, step)
+        assert np.std(estimates[1000:, order]) == pytest.approx(expected, rel=0.05), order
     kappa = 0.3
     core = AdaptiveSlidingController(replace(winged_cone().parameters(), output_filter=(kappa, kappa)))
-    core.filtered = (15060.0, 1.0)  # y^ 1 ft above a measurement at rest at 0
+    core.filtered = ((15060.0, 0.0), (1.0, 0.0, 0.0))  # h^ 1 ft above a measurement at rest at 0
     for _ in range(1000):
         core.filtered = core._filter_step(((15060.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)), step)
-    assert core.filtered[1] == pytest.approx((1 - kappa * step) ** 1000, rel=1e-12)
+    assert core.filtered[1][0] == pytest.approx((1 - kappa * step) ** 1000, rel=1e-12)
 
 
 @pytest.mark.parametrize("r, a", [(1, 0.7), (3, 0.7), (4, 0.7), (4, 2.5), (5, 0.1)])

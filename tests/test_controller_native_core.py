@@ -204,7 +204,10 @@ def _flat_state(core):
             flat += [float(z is not None), *(z if z is not None else [0.0] * (d.order + 1))]
     if core._filtering:
         filtered = state["filtered"]
-        flat += [float(filtered is not None), *(filtered if filtered is not None else [0.0] * len(state["integral"]))]
+        degrees = core.params.relative_degrees  # the C core's y^ at each output's measurements, 0 above n
+        flat += [float(filtered is not None), *([y for y_hat, r in zip(filtered, degrees)
+                                                 for y in (*y_hat, *[0.0] * (r - len(y_hat)))]
+                                                if filtered is not None else [0.0] * sum(degrees))]
     if core._blending:
         blend = state["blend"]
         coefficients = ([c for row in blend for c in row] if blend is not None

@@ -150,7 +150,7 @@ struct ctrl_core {
     int *previous_known, has_previous, hysteresis;
     differentiator *diff;
     int filtered_started;  /* 0: no step yet (Python's filtered = None) */
-    double *filtered;      /* per output, the filter's y^_i */
+    double *filtered;      /* per output at measured_at, the filters' y^ of orders 0 .. filtered_orders(r) - 1 */
     double *raw;           /* the measured inputs of the last input terms (sum r), what the filters take in */
     double elapsed;        /* the time since the first step [s]: the blend's clock */
     int blend_started;     /* 0: the blend's coefficients not yet fixed (Python's blend = None) */
@@ -637,7 +637,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->lipschitz = reals((size_t)m);
     c->kappa = reals((size_t)m);
     c->blend_rate = reals((size_t)m);
-    c->filtered = reals((size_t)m);
+    c->filtered = reals((size_t)sum_w);
     c->cmin = reals((size_t)m);
     c->cmax = reals((size_t)m);
     c->crate = reals((size_t)m);
@@ -755,6 +755,9 @@ int ctrl_output_count(const ctrl_core *c) { return 5 * c->m + 7; }
 
 /* -- inputs --------------------------------------------------------------------------------------------- */
 /* controller._check_finite: 0, or 1 with "input NAME[k] = VALUE is not finite" */
+/* _filtered_orders: the measured orders of an output its complementary filters take in, all below y^(r-1) */
+static int filtered_orders(int r) { return r > 1 ? r - 1 : 1; }
+
 static int check_finite(ctrl_core *c, const char *name, int channel, const double *values, int n) {
     int k;
     for (k = 0; k < n; k++)
@@ -853,10 +856,11 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
         memcpy(c->raw, measured, sizeof(double) * (size_t)c->sum_r);
         if (c->filtered_started) {
             for (i = 0; i < m; i++)
-                if (check_finite(c, "y", i, measured + c->measured_at[i], 1)) return 1;
+                if (check_finite(c, "y", i, measured + c->measured_at[i], filtered_orders(c->r[i]))) return 1;
             memcpy(c->measured, measured, sizeof(double) * (size_t)c->sum_r);
             for (i = 0; i < m; i++)
-                if (c->kappa[i] > 0.0) c->measured[c->measured_at[i]] = c->filtered[i];
+                for (k = 0; c->kappa[i] > 0.0 && k < filtered_orders(c->r[i]); k++)
+                    c->measured[c->measured_at[i] + k] = c->filtered[c->measured_at[i] + k];
             outputs = c->measured;
         }
     }
@@ -1066,21 +1070,25 @@ static double rate(ctrl_core *c, double t, double s, const double *f_drift, doub
     return mu_factor(c, u_bar, rho_switch(c, mu_a));
 }
 
-/* _filter_step: y^(k+1) = y^(k) + sum_(j=1)^(r-1) dt^j/j! y^(j)(k) + kappa dt (y(k) - y^(k)) per filtered output,
- * y^ starting at the first sample; an output without a filter keeps its sample (unused) */
+/* _filter_step: per filtered output and order i < n = filtered_orders(r): y^_i(k+1) = y^_i(k) +
+ * sum_(j=1)^(r-1-i) dt^j/j! y^(i+j)(k) + kappa dt (y^(i)(k) - y^_i(k)), y^ starting at the first sample; an
+ * output without a filter keeps its samples (unused) */
 static void filter_step(ctrl_core *c, double dt) {
     fsum_acc taylor;
-    int i, j;
+    int i, j, k;
     for (i = 0; i < c->m; i++) {
         const double *y = c->raw + c->measured_at[i];
-        double previous = c->filtered_started ? c->filtered[i] : y[0], factorial = 1.0;
-        fsum_start(&taylor);
-        for (j = 1; j < c->r[i]; j++) {
-            factorial *= (double)j;  /* j! exactly, as math.factorial's int converted */
-            fsum_add(&taylor, pow(dt, (double)j) / factorial * y[j]);
+        double *y_hat = c->filtered + c->measured_at[i];
+        for (k = 0; k < filtered_orders(c->r[i]); k++) {
+            double previous = c->filtered_started ? y_hat[k] : y[k], factorial = 1.0;
+            fsum_start(&taylor);
+            for (j = 1; j < c->r[i] - k; j++) {
+                factorial *= (double)j;  /* j! exactly, as math.factorial's int converted */
+                fsum_add(&taylor, pow(dt, (double)j) / factorial * y[k + j]);
+            }
+            y_hat[k] = c->kappa[i] > 0.0 ? previous + fsum_result(&taylor) + c->kappa[i] * dt * (y[k] - previous)
+                                         : y[k];
         }
-        c->filtered[i] = c->kappa[i] > 0.0
-            ? previous + fsum_result(&taylor) + c->kappa[i] * dt * (y[0] - previous) : y[0];
     }
     c->filtered_started = 1;
 }
@@ -1138,7 +1146,7 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
 /* -- state ---------------------------------------------------------------------------------------------- */
 /* layout: theta_f (m N_f), theta_mu (N_mu), sgn_h, centre (dim), previous: set, then per command (known,
  * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n; when filtering:
- * started, y^ (m); when blending: elapsed, started, the coefficients (sum r); when protecting: the previous
+ * started, y^ (sum r, per output at its measurements); when blending: elapsed, started, the coefficients (sum r); when protecting: the previous
  * excess's flag and value */
 size_t ctrl_state_size(const ctrl_core *c) {
     size_t size = (size_t)c->m * (size_t)c->f.size + (size_t)c->mu.size + 1 + (size_t)c->dim + 1
@@ -1146,7 +1154,7 @@ size_t ctrl_state_size(const ctrl_core *c) {
     int i;
     for (i = 0; i < c->m; i++)
         if (c->measurement && c->diff[i].order > 0) size += 1 + (size_t)c->diff[i].order + 1;
-    if (c->filtering) size += 1 + (size_t)c->m;
+    if (c->filtering) size += 1 + (size_t)c->sum_r;
     if (c->blending) size += 2 + (size_t)c->sum_r;
     if (c->protected_input) size += 2;
     return size;
@@ -1175,7 +1183,7 @@ void ctrl_get_state(const ctrl_core *c, double *state) {
         }
     if (c->filtering) {
         state[at++] = (double)c->filtered_started;
-        for (k = 0; k < c->m; k++) state[at++] = c->filtered[k];
+        for (k = 0; k < c->sum_r; k++) state[at++] = c->filtered[k];
     }
     if (c->blending) {
         state[at++] = c->elapsed;
@@ -1219,7 +1227,7 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
         snprintf(c->message, sizeof c->message, "state: filter flag %g must be 0 or 1", state[at]);
         return 1;
     }
-    at += c->filtering ? 1 + (size_t)c->m : 0;
+    at += c->filtering ? 1 + (size_t)c->sum_r : 0;
     if (c->blending && !is_flag(state[at + 1])) {
         snprintf(c->message, sizeof c->message, "state: blend flag %g must be 0 or 1", state[at + 1]);
         return 1;
@@ -1251,7 +1259,7 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
         }
     if (c->filtering) {
         c->filtered_started = state[at++] != 0.0;
-        for (j = 0; j < c->m; j++) c->filtered[j] = state[at++];
+        for (j = 0; j < c->sum_r; j++) c->filtered[j] = state[at++];
     }
     if (c->blending) {
         c->elapsed = state[at++];
