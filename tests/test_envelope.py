@@ -1,4 +1,4 @@
-"""Where the controller holds: the flight-condition grid (direct loop) and the host's steps (through the master).
+"""Where the controller holds: the flight-condition grid and the host's steps, through the master (native FMUs).
 
 Every figure is pinned to what was measured (README, "The controller where it is
 dropped"): a 5 % change of either tracking error fails.
@@ -22,37 +22,38 @@ from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, is_clean
 PIN = 0.05
 #: (Mach, altitude [ft]): (max |V - V_d| t >= 20 s [ft/s], max |h - h_d| t >= 25 s [ft]), or why it is not flown
 GRID = {
-    (10.0, 100_000.0): (0.05775, 0.02128),
-    (10.0, 110_000.0): (0.1476, 0.03736),
+    (10.0, 100_000.0): (0.05774, 0.02086),
+    (10.0, 110_000.0): (0.1476, 0.03715),
     (10.0, 120_000.0): "no trim: no trim at Mach 10.0, 120000.0 ft",
-    (12.0, 100_000.0): (0.04088, 0.002765),
-    (12.0, 110_000.0): (0.0647, 0.004078),
-    (12.0, 120_000.0): (0.1696, 0.009295),
-    (15.0, 100_000.0): (0.02592, 0.01405),
-    (15.0, 110_000.0): (0.03392, 0.01326),
-    (15.0, 120_000.0): (0.0552, 0.01428),
-    (18.0, 100_000.0): (0.016, 0.01867),
-    (18.0, 110_000.0): (0.02137, 0.01854),
-    (18.0, 120_000.0): (0.02774, 0.01812),
+    (12.0, 100_000.0): (0.04087, 0.002689),
+    (12.0, 110_000.0): (0.06469, 0.004004),
+    (12.0, 120_000.0): (0.1696, 0.009385),
+    (15.0, 100_000.0): (0.02592, 0.01397),
+    (15.0, 110_000.0): (0.03392, 0.01318),
+    (15.0, 120_000.0): (0.0552, 0.0142),
+    (18.0, 100_000.0): (0.016, 0.01859),
+    (18.0, 110_000.0): (0.02137, 0.01846),
+    (18.0, 120_000.0): (0.02774, 0.01804),
 }
 #: (step [s], order, the paper's law): (velocity error [ft/s], altitude error [ft], max |delta_e| [deg]); the
 #: default measured through the native loop to three digits (docs/field-cases.md), the same loop to 3e-14
 STEP_TABLE = {
-    (2.5e-4, "gauss-seidel", False): (0.0339, 0.0133, 0.781),
-    (2.5e-4, "jacobi", False): (0.0339, 0.0133, 0.781),
-    (5e-4, "gauss-seidel", False): (0.0339, 0.0133, 0.781),
-    (5e-4, "jacobi", False): (0.0339, 0.0133, 0.781),
-    (1e-3, "gauss-seidel", False): (0.0339, 0.0133, 0.781),
-    (1e-3, "jacobi", False): (0.0339, 0.0133, 0.781),
-    (2e-3, "gauss-seidel", False): (0.0339, 0.0133, 0.781),
-    (2e-3, "jacobi", False): (0.0339, 0.0132, 0.781),
-    (5e-3, "gauss-seidel", False): (0.0338, 0.0132, 0.781),
-    (5e-3, "jacobi", False): (0.0338, 0.0132, 0.779),
+    (2.5e-4, "gauss-seidel", False): (0.0339, 0.0132, 0.781),
+    (2.5e-4, "jacobi", False): (0.0339, 0.0132, 0.781),
+    (5e-4, "gauss-seidel", False): (0.0339, 0.0132, 0.781),
+    (5e-4, "jacobi", False): (0.0339, 0.0132, 0.781),
+    (1e-3, "gauss-seidel", False): (0.0339, 0.0132, 0.781),
+    (1e-3, "jacobi", False): (0.0339, 0.0132, 0.781),
+    (2e-3, "gauss-seidel", False): (0.0339, 0.0131, 0.781),
+    (2e-3, "jacobi", False): (0.0339, 0.0131, 0.781),
+    # the filters of h' and h'' carry their estimates with fewer Taylor terms: an error of the step's order
+    (5e-3, "gauss-seidel", False): (0.0338, 0.0153, 0.781),
+    (5e-3, "jacobi", False): (0.0337, 0.0153, 0.779),
     # beyond max_step = 5 ms the boundary layer widens to Phi h / 5 ms: the errors grow with it
-    (8e-3, "gauss-seidel", False): (0.0538, 0.0191, 0.797),
-    (8e-3, "jacobi", False): (0.0536, 0.0190, 0.794),
-    (1e-2, "gauss-seidel", False): (0.0669, 0.0229, 0.828),
-    (1e-2, "jacobi", False): (0.0665, 0.0228, 0.826),
+    (8e-3, "gauss-seidel", False): (0.0538, 0.0244, 0.800),
+    (8e-3, "jacobi", False): (0.0536, 0.0243, 0.798),
+    (1e-2, "gauss-seidel", False): (0.0668, 0.0303, 0.836),
+    (1e-2, "jacobi", False): (0.0664, 0.0303, 0.836),
     # the paper's law (the default's options off)
     (5e-4, "jacobi", True): (0.4792, 0.06301, 8.593),
     (5e-3, "gauss-seidel", True): (0.4773, 0.06276, 8.702),
@@ -69,10 +70,11 @@ def _pool():
 
 
 @pytest.fixture(scope="module")
-def grid():
+def grid(built_fmus):
+    system = next(iter(built_fmus.values())).with_name("HypersonicLoopAllNative.ssp")
     conditions = [(m, a) for m in MACHS for a in ALTITUDES]
     with _pool() as pool:
-        return dict(zip(conditions, pool.map(flight_condition, *zip(*conditions))))
+        return dict(zip(conditions, pool.map(flight_condition, [system] * len(conditions), *zip(*conditions))))
 
 
 def test_every_trimmed_flight_condition_meets_the_spec_unchanged(grid):
@@ -90,7 +92,7 @@ def test_every_trimmed_flight_condition_meets_the_spec_unchanged(grid):
 
 @pytest.fixture(scope="module")
 def host_steps(built_fmus):
-    system = next(iter(built_fmus.values())).with_name("HypersonicLoop.ssp")
+    system = next(iter(built_fmus.values())).with_name("HypersonicLoopAllNative.ssp")
     cases = list(STEP_TABLE)
     parameters = [papers_law_overrides() if paper else None for _, _, paper in cases]
     with _pool() as pool:

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from hypersonic_cosim.closed_loop.field import (
-    Case,
     _settling,
     after_step,
     cases,
@@ -23,7 +22,6 @@ from hypersonic_cosim.closed_loop.field import (
     row,
     run_all,
     run_case,
-    system_of,
 )
 from hypersonic_cosim.closed_loop.metrics import time_on_limits, tracking
 from hypersonic_cosim.fmu_plant.actuators import Actuators
@@ -149,7 +147,7 @@ def test_a_handful_of_cases_give_their_rows_of_the_page(system):
     ``pytest -k handful`` while tuning."""
     chosen = [c for c in cases() if c.name in HANDFUL]
     assert len(chosen) == len(HANDFUL)
-    _check_rows([(c, run_case(system_of(c, system), c.parameters, c.step, c.algorithm, c.stop, c.windows))
+    _check_rows([(c, run_case(system, c.parameters, c.step, c.algorithm, c.stop, c.windows))
                  for c in chosen], system)
 
 
@@ -158,10 +156,3 @@ def test_every_row_of_the_page_is_current(system):
     table = cases()
     assert set(_page_rows()) == {(c.group, c.name) for c in table}
     _check_rows(run_all(system, table, workers=2), system)
-
-
-def test_the_sensor_cases_run_on_the_pythonfmu_system():
-    sensors = [c for c in cases() if c.group == "sensors"]
-    assert len(sensors) == 2 and all(c.pythonfmu for c in sensors)
-    assert system_of(sensors[0], "build/HypersonicLoopAllNative.ssp") == Path("build/HypersonicLoop.ssp")
-    assert system_of(Case("x", "y"), "a/b.ssp") == Path("a/b.ssp")

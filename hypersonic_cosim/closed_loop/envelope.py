@@ -1,9 +1,9 @@
 """Where the controller holds: the paper's maneuver over a grid of flight conditions, and over host steps.
 
-``python -m hypersonic_cosim.closed_loop.envelope [build/HypersonicLoop.ssp]`` prints the two
+``python -m hypersonic_cosim.closed_loop.envelope [build/HypersonicLoopAllNative.ssp]`` prints the two
 README tables:
 
-* the flight-condition grid: the direct loop trimmed at each (Mach, altitude),
+* the flight-condition grid: the system through the master trimmed at each (Mach, altitude),
   only the plant's trim and the reference's V_0, h_0 moved there, the controller
   unchanged (its networks centre on the state it starts from, docs/derivation.md
   section 9);
@@ -18,8 +18,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from hypersonic_cosim.fmu_plant.errors import PlantError
 
-from .direct import run
-from .metrics import is_clean, meets_spec, of_cosimulation, of_direct
+from .metrics import is_clean, meets_spec, of_cosimulation
 from .scenario import Scenario, at_flight_condition
 
 MACHS = (10.0, 12.0, 15.0, 18.0)
@@ -32,16 +31,22 @@ RECORDED = ["plant.V", "plant.h", "plant.alpha", "plant.gamma", "reference.V_d",
             "controller.beta_c", "controller.delta_e", "controller.limited"]
 
 
-def flight_condition(mach, altitude, scenario=None):
-    """The figures of the paper's maneuver trimmed at (``mach``, ``altitude`` [ft]); a string if it cannot be
-    flown: the trim's or the plant's reason."""
+def condition_overrides(mach, altitude):
+    """The SSP parameter overrides that trim the plant at (``mach``, ``altitude`` [ft]) with the reference's V_0
+    and h_0 moved there, the controller unchanged; raises PlantError where the vehicle does not trim."""
+    s = at_flight_condition(Scenario(), mach, altitude)
+    return {"plant.trim_mach": mach, "plant.trim_altitude": altitude, "reference.V_0": s.reference.V_0,
+            "reference.h_0": s.reference.h_0}
+
+
+def flight_condition(system, mach, altitude):
+    """The figures of the paper's maneuver trimmed at (``mach``, ``altitude`` [ft]) through the master on
+    ``system``; a string if it cannot be flown: the trim's or the master's reason."""
     try:
-        result = run(at_flight_condition(scenario or Scenario(), mach, altitude))
+        overrides = condition_overrides(mach, altitude)
     except PlantError as error:  # no trim there
         return f"no trim: {error}"
-    if "failure" in result:
-        return f"left the model's validity {result['failure']}"
-    return of_direct(result)
+    return host_step(system, 1e-3, "gauss-seidel", overrides)
 
 
 def host_step(system, step, algorithm, parameters=None):
@@ -96,12 +101,12 @@ def step_table(results):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
-    system = argv[0] if argv else "build/HypersonicLoop.ssp"
+    system = argv[0] if argv else "build/HypersonicLoopAllNative.ssp"
     conditions = [(m, a) for m in MACHS for a in ALTITUDES]
     laws = {"the default": None, "the paper's": papers_law_overrides()}
     cases = [(law, s, o) for law in laws for s in STEPS for o in ORDERS]
     with ProcessPoolExecutor() as pool:
-        grid = list(zip(conditions, pool.map(flight_condition, *zip(*conditions))))
+        grid = list(zip(conditions, pool.map(flight_condition, [system] * len(conditions), *zip(*conditions))))
         steps = list(zip(cases, pool.map(host_step, [system] * len(cases), [c[1] for c in cases],
                                          [c[2] for c in cases], [laws[c[0]] for c in cases])))
     print(grid_table(grid), end="\n\n")

@@ -44,9 +44,10 @@ from multiprocessing import get_context
 from pathlib import Path
 
 from hypersonic_cosim.fmu_plant.errors import PlantError
+from hypersonic_cosim.fmu_plant.sensors import NAVIGATION_GRADE
 from hypersonic_cosim.fmu_reference.commands import PrefilteredStep, ReferenceParameters
 
-from .envelope import ALTITUDES, MACHS, RECORDED
+from .envelope import ALTITUDES, MACHS, RECORDED, condition_overrides
 from .metrics import (
     ALTITUDE_FROM,
     CHATTER_LIMIT,
@@ -56,11 +57,9 @@ from .metrics import (
     of_cosimulation,
     time_on_limits,
 )
-from .scenario import Scenario, at_flight_condition
+from .report import sensor_overrides
 
 SYSTEM = "build/HypersonicLoopAllNative.ssp"
-#: the system the sensor cases run on: only the pythonfmu plant has sensor noise
-PYTHONFMU_SYSTEM = "HypersonicLoop.ssp"
 STOP = 60.0                   #: the stop time of a case whose windows it leaves long enough [s]
 JUDGED = 25.0                 #: the least time a case is judged over [s]
 STEP_TIME = 5.0               #: a step maneuver's start, after the opening transient [s]
@@ -79,7 +78,6 @@ class Case:
     stop: float = STOP             #: [s]
     step: float = 1e-3             #: communication step [s]
     algorithm: str = "gauss-seidel"
-    pythonfmu: bool = False        #: run on HypersonicLoop.ssp (the pythonfmu FMUs) beside the given system
 
 
 def _settling(bandwidth, order):
@@ -121,14 +119,11 @@ def maneuvers():
 
 
 def _at(mach, altitude):
-    """The overrides that trim the plant at (``mach``, ``altitude`` [ft]) with the reference's V_0, h_0 moved
-    there; None where it does not trim."""
+    """:func:`condition_overrides`, None where the vehicle does not trim."""
     try:
-        s = at_flight_condition(Scenario(), mach, altitude)
+        return condition_overrides(mach, altitude)
     except PlantError:
         return None
-    return {"plant.trim_mach": mach, "plant.trim_altitude": altitude, "reference.V_0": s.reference.V_0,
-            "reference.h_0": s.reference.h_0}
 
 
 def _items(overrides):
@@ -152,9 +147,11 @@ def cases():
         for algorithm in ("gauss-seidel", "jacobi"):
             table.append(Case("host step", f"the paper's, {step * 1e3:g} ms, {algorithm}", paper,
                               step=step, algorithm=algorithm))
-    table.append(Case("sensors", "the paper's, no noise", paper, pythonfmu=True))
+    table.append(Case("sensors", "the paper's, no noise", paper))
     table.append(Case("sensors", "the paper's, V noise 0.5 ft/s, h noise 2 ft",
-                      _items({"plant.V_noise": 0.5, "plant.h_noise": 2.0}), pythonfmu=True))
+                      _items({"plant.V_noise": 0.5, "plant.h_noise": 2.0})))
+    table.append(Case("sensors", "the paper's, navigation grade (V, h, h_dot, V_dot, h_ddot measured)",
+                      _items(sensor_overrides(NAVIGATION_GRADE))))
     table.append(Case("fault", f"the paper's, elevator effectiveness x {FAULT_FACTOR:g} from {FAULT_TIME:g} s",
                       _items({"plant.elevator_fault_time": FAULT_TIME, "plant.elevator_fault_factor": FAULT_FACTOR}),
                       (FAULT_TIME + FAULT_JUDGED_AFTER,) * 2))
@@ -210,18 +207,12 @@ def passed(figures):
             and figures["elevator_rate_limited_late_pct"] <= RATE_LIMITED_LIMIT)
 
 
-def system_of(case, system):
-    """The system ``case`` runs on: ``system``, or the pythonfmu one in its folder."""
-    return Path(system).with_name(PYTHONFMU_SYSTEM) if case.pythonfmu else Path(system)
-
-
 def run_all(system, table=None, workers=None):
     """[(case, figures)] of ``table`` (default: :func:`cases`) on ``system``, in worker processes."""
     table = cases() if table is None else table
-    # the longest first (a pythonfmu run costs some 50 native ones, then the most steps), so that no long
-    # run is left alone at the end
-    order = sorted(range(len(table)), key=lambda i: (not table[i].pythonfmu, -table[i].stop / table[i].step))
-    columns = zip(*[(system_of(c, system), c.parameters, c.step, c.algorithm, c.stop, c.windows)
+    # the most steps first, so that no long run is left alone at the end
+    order = sorted(range(len(table)), key=lambda i: -table[i].stop / table[i].step)
+    columns = zip(*[(system, c.parameters, c.step, c.algorithm, c.stop, c.windows)
                     for c in (table[i] for i in order)])
     # spawned workers: each loads its FMUs fresh, whatever the parent process has loaded
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
@@ -241,7 +232,7 @@ def _figure(value, unit):
 
 
 def row(case, figures, system_name):
-    cells = [case.group, case.name, PYTHONFMU_SYSTEM if case.pythonfmu else system_name,
+    cells = [case.group, case.name, system_name,
              f"{case.step * 1e3:g} ms, {case.algorithm}", f"{case.windows[0]:g} s, {case.windows[1]:g} s",
              f"{case.stop:g} s"]
     if "skipped" in figures or "failure" in figures:
@@ -276,8 +267,7 @@ def page(results, system, command):
         f"Generated by `{command}` (`hypersonic_cosim/closed_loop/field.py` defines each case, its windows",
         "and its figures); `tests/test_field_cases.py` reruns every case and checks each figure here within",
         "2 %: regenerate the page with the same command after a change of the controller or of a case.", "",
-        f"Every case runs through the master on `{Path(system).name}` (the native FMUs) but the sensor",
-        f"cases, which run on `{PYTHONFMU_SYSTEM}` (only the pythonfmu plant has sensor noise). The maneuvers",
+        f"Every case runs through the master on `{Path(system).name}` (the native FMUs). The maneuvers",
         "fly from every flight condition of the envelope grid that trims (Mach 10 at 120,000 ft does not), the",
         "plant's trim and the reference's V_0, h_0 moved there, the controller unchanged. A step maneuver",
         f"starts at {STEP_TIME:g} s and is judged from 10 s (V) and 15 s (h) after its command is within 1 % of",
