@@ -61,9 +61,9 @@ demo: build
 	$(VENV)/bin/hypersonic-cosim montecarlo build/HypersonicLoop.ssp --dispersions ssp/HypersonicLoop/dispersions.toml \
 	  --runs 20 --seed 1 --out results/campaign || [ $$? -eq 1 ]
 
-# the README's campaign: 1,000 runs of the paper scenario (under an hour on 2 cores)
+# the README's campaign: 1,000 runs of the paper scenario on the native FMUs (some 6 minutes on 2 cores)
 campaign: build
-	$(VENV)/bin/hypersonic-cosim montecarlo build/HypersonicLoop.ssp --dispersions ssp/HypersonicLoop/dispersions.toml \
+	$(VENV)/bin/hypersonic-cosim montecarlo build/HypersonicLoopAllNative.ssp --dispersions ssp/HypersonicLoop/dispersions.toml \
 	  --runs 1000 --seed 1 --out results/campaign1000 || [ $$? -eq 1 ]
 
 # the documentation site (mkdocs.yml, docs/): broken links, anchors and pages left out of the nav fail it

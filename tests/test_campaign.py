@@ -61,7 +61,9 @@ def test_the_default_dispersions_name_every_uncertainty_with_its_source(system):
     assert names == {f"plant.{n}" for n in ("mass", "pitch_inertia", "reference_area", "mean_chord",
                                              "elevator_effectiveness", "engine_frequency", "engine_damping",
                                              "density_factor", "lift_factor", "drag_factor", "moment_factor",
-                                             "thrust_factor", "coefficient_set", "dV0", "dh0", "dalpha0")}
+                                             "thrust_factor", "coefficient_set", "dV0", "dh0", "dalpha0",
+                                             "V_noise", "h_noise", "noise_seed", "V_dot_bias", "h_ddot_bias",
+                                             "elevator_fault_time", "elevator_fault_factor")}
     assert all(d.source for d in dispersions)
     from hypersonic_cosim.campaign.engine import check_dispersions
     check_dispersions(system, dispersions)  # every reachable value is one the FMUs take
@@ -71,7 +73,8 @@ def test_draws_are_the_seed_sequences_children_and_respect_the_distributions():
     dispersions = parse_dispersions({"dispersion": [
         {"variable": "a.x", "distribution": "normal", "mean": 1.0, "std": 0.5, "truncate": 2.0},
         {"variable": "a.y", "distribution": "uniform", "low": -1.0, "high": 3.0},
-        {"variable": "a.z", "distribution": "choice", "values": [1, 2, 3], "weights": [0, 1, 1]}]})
+        {"variable": "a.z", "distribution": "choice", "values": [1, 2, 3], "weights": [0, 1, 1]},
+        {"variable": "a.n", "distribution": "integers", "low": 5, "high": 8}]})
     children = np.random.SeedSequence(7).spawn(50)
     for i in (0, 17, 49):  # run i alone draws what the i-th child of SeedSequence(7) draws
         assert run_generator(7, i).random() == np.random.default_rng(children[i]).random()
@@ -79,6 +82,9 @@ def test_draws_are_the_seed_sequences_children_and_respect_the_distributions():
     assert np.all(np.abs(values[:, 0] - 1.0) <= 1.0) and values[:, 0].std() == pytest.approx(0.44, rel=0.05)
     assert values[:, 1].min() >= -1.0 and values[:, 1].max() <= 3.0
     assert set(values[:, 2]) == {2.0, 3.0}  # weight 0: never drawn
+    counts = np.unique(values[:, 3], return_counts=True)  # each of low ... high, alike (500 expected)
+    assert list(counts[0]) == [5, 6, 7, 8] and all(abs(c - 500) < 80 for c in counts[1])
+    assert isinstance(draw(dispersions, 7, 0)["a.n"], int)
     assert draw(dispersions, 7, 3) == draw(dispersions, 7, 3)
 
 
@@ -86,7 +92,9 @@ def test_draws_are_the_seed_sequences_children_and_respect_the_distributions():
     ('[[dispersion]]\nvariable = "plant.nonexistent"\ndistribution = "uniform"\nlow = 0.0\nhigh = 1.0\n',
      "parameter override 'plant.nonexistent'"),
     ('[[dispersion]]\nvariable = "plant.mass"\ndistribution = "lognormal"\nmean = 1.0\n',
-     "dispersion 1 (plant.mass): distribution = 'lognormal' is not one of uniform, normal, choice"),
+     "dispersion 1 (plant.mass): distribution = 'lognormal' is not one of uniform, normal, choice, integers"),
+    ('[[dispersion]]\nvariable = "plant.noise_seed"\ndistribution = "integers"\nlow = 0\nhigh = 1.5\n',
+     "dispersion 1 (plant.noise_seed): high = 1.5 must be a whole number"),
     ('[[dispersion]]\nvariable = "plant.mass"\ndistribution = "uniform"\nlow = 2.0\nhigh = 1.0\n',
      "dispersion 1 (plant.mass): low = 2.0 must be below high = 1.0"),
     ('[[dispersion]]\nvariable = "plant.mass"\ndistribution = "uniform"\nlow = -5.0\nhigh = 1.0\n',
@@ -253,11 +261,14 @@ def test_verdict_counts_and_percentiles():
 
 
 @pytest.mark.parametrize("index, metric, published, b_respected", [
-    (773, "velocity_error", 0.04341, True), (896, "altitude_error", 0.02400, True),
+    (182, "velocity_error", 0.09052, True), (230, "altitude_error", 0.2703, True),
     # the throttle reaches 1, the fit's kink: the gain along the run falls below b there (2 runs of 1000)
-    (1, "lambda_min", 65.61, False), (832, "lambda_min", 472.97, True)])
+    (1, "lambda_min", 65.65, False),
+    # the elevator fault's largest deflection: effectiveness x 0.31 from 8.0 s
+    (832, "max_elevator_deg", 10.71, True)])
 def test_the_readmes_1000_run_campaign_worst_runs_reproduce_alone(system, index, metric, published, b_respected):
-    """make campaign (seed 1, the default dispersions): its worst runs, each run alone through the master."""
+    """make campaign (seed 1, the default dispersions, the native FMUs): its worst runs, each run alone through
+    the master on the pythonfmu FMUs (the same sensor noise to the bit)."""
     drawn = draw(load_dispersions(DEFAULT), 1, index)
     alone = simulate_ssp(system, stop_time=60.0, parameters=drawn, outputs=list(RECORDED))
     metrics = of_campaign_run(alone, drawn)

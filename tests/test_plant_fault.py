@@ -221,3 +221,25 @@ def test_the_native_model_exchange_refuses_a_fault(built_fmus):
                      start_values=FAULT, logger=lambda *args: messages.append(args[-1].decode()))
     assert any("elevator_fault_factor = 0.3: the native plant's Model Exchange has no elevator fault" in m
                for m in messages), messages
+
+
+def test_a_campaigns_gain_bound_is_the_faulty_vehicles_from_the_fault_on():
+    """lambda_min((B + B^T)/2) along a run held at the trim: the nominal vehicle's before the fault, the faulty
+    one's (c_e x 0.3) from its time on, so a faulted run's b_respected judges the elevator it flies with."""
+    from hypersonic_cosim.closed_loop.metrics import STATES, gain_bound
+    from hypersonic_cosim.fmu_plant.derivatives import input_output_form
+    point, _ = PlantConfiguration().start()
+    time = np.arange(0.0, 2.0, 0.01)
+    column = {"time": time, **{name: np.full(time.size, x) for name, x in zip(STATES, point.state)}}
+
+    def smallest(configuration):
+        B = np.array(input_output_form(point.state, configuration.vehicle)[1])
+        return np.linalg.eigvalsh((B + B.T) / 2)[0]
+
+    healthy = PlantConfiguration()
+    faulty = PlantConfiguration(fault=ElevatorFault(time=1.0, factor=0.3))
+    weakened = PlantConfiguration(vehicle=faulty.fault.faulty(healthy.vehicle))
+    assert gain_bound(column, healthy, every=1) == smallest(healthy)
+    assert gain_bound(column, faulty, every=1) == smallest(weakened) < smallest(healthy) - 20.0  # 653 vs 679
+    late = PlantConfiguration(fault=ElevatorFault(time=5.0, factor=0.3))  # after the run: never flown
+    assert gain_bound(column, late, every=1) == smallest(healthy)

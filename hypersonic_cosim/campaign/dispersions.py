@@ -4,14 +4,15 @@ TOML, read with the standard library. One ``[[dispersion]]`` table per variable:
 
     [[dispersion]]
     variable = "plant.mass"          # component.variable, as --set takes it
-    distribution = "normal"          # "uniform", "normal" (truncated) or "choice"
+    distribution = "normal"          # "uniform", "normal" (truncated), "choice" or "integers"
     mean = 9375.0                    # in the variable's unit
     std = 468.75
     truncate = 3.0                   # normal: drawn within mean +- truncate std (default 3)
     source = "..."                   # where the range comes from (shown in the summary)
 
 ``uniform`` takes ``low`` and ``high``; ``choice`` takes ``values`` (and optional
-``weights``). Reading checks every key and names the table at fault
+``weights``); ``integers`` takes whole numbers ``low`` and ``high`` and draws each of low ... high
+(both included) alike: a noise seed per run. Reading checks every key and names the table at fault
 (:class:`DispersionError`); the values are checked against the FMUs, like
 ``--set``, by :func:`hypersonic_cosim.campaign.engine.check_dispersions` before any run starts.
 """
@@ -22,8 +23,9 @@ import numpy as np
 
 from hypersonic_cosim.fmu_runtime.toml_file import read_toml
 
-DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",)}
-OPTIONAL = {"uniform": (), "normal": ("truncate",), "choice": ("weights",)}
+DISTRIBUTIONS = {"uniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",),
+                 "integers": ("low", "high")}
+OPTIONAL = {"uniform": (), "normal": ("truncate",), "choice": ("weights",), "integers": ()}
 
 
 class DispersionError(ValueError):
@@ -42,7 +44,7 @@ class Dispersion:
 
     def extremes(self):
         """The values a draw can reach at most and at least (every value, for a choice)."""
-        if self.distribution == "uniform":
+        if self.distribution in ("uniform", "integers"):
             return [self.get("low"), self.get("high")]
         if self.distribution == "normal":
             reach = self.get("truncate", 3.0) * self.get("std")
@@ -53,6 +55,8 @@ class Dispersion:
         """One value from ``rng`` (a numpy Generator)."""
         if self.distribution == "uniform":
             return float(rng.uniform(self.get("low"), self.get("high")))
+        if self.distribution == "integers":
+            return int(rng.integers(self.get("low"), self.get("high"), endpoint=True))
         if self.distribution == "normal":
             k = self.get("truncate", 3.0)
             while True:  # rejection: exact truncation, a few draws at most for k >= 1
@@ -104,6 +108,13 @@ def parse_dispersions(data, source="<dispersions>"):
             low, high = (_number(where, key, parameters[key]) for key in ("low", "high"))
             if not low < high:
                 raise DispersionError(f"{where}: low = {low!r} must be below high = {high!r}")
+        elif kind == "integers":
+            low, high = (parameters[key] for key in ("low", "high"))
+            for key, value in (("low", low), ("high", high)):
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise DispersionError(f"{where}: {key} = {value!r} must be a whole number")
+            if not low <= high:
+                raise DispersionError(f"{where}: low = {low!r} must be at most high = {high!r}")
         elif kind == "normal":
             _number(where, "mean", parameters["mean"])
             if not _number(where, "std", parameters["std"]) > 0:

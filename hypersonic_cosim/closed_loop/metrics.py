@@ -127,23 +127,28 @@ def of_cosimulation(column, velocity_from=VELOCITY_FROM, altitude_from=ALTITUDE_
 STATES = ("plant.V", "plant.gamma", "plant.h", "plant.alpha", "plant.q", "plant.beta", "plant.beta_dot")
 
 
-def gain_bound(column, vehicle, every=10):
-    """The smallest eigenvalue of (B + B^T)/2 [ft/s4] along the run (every ``every``-th point): Assumption 1's
-    mu >= b holds where it is at least the controller's b."""
+def gain_bound(column, configuration, every=10):
+    """The smallest eigenvalue of (B + B^T)/2 [ft/s4] along the run (every ``every``-th point) of the plant
+    ``configuration`` (a PlantConfiguration): the vehicle's B, from the elevator fault's time on the faulty
+    vehicle's. Assumption 1's mu >= b holds where it is at least the controller's b."""
+    nominal, fault = configuration.vehicle, configuration.fault
+    faulty = fault.faulty(nominal)
+    fault_time = fault.time if fault.factor != 1.0 else math.inf  # the plant's own rule: no fault at factor 1
     states = np.column_stack([column[name][::every] for name in STATES])
     smallest = math.inf
-    for x in states:
-        B = np.array(input_output_form(tuple(x), vehicle)[1])
+    for t, x in zip(column["time"][::every], states):
+        B = np.array(input_output_form(tuple(x), faulty if t >= fault_time else nominal)[1])
         smallest = min(smallest, float(np.linalg.eigvalsh((B + B.T) / 2)[0]))
     return smallest
 
 
 def of_campaign_run(column, drawn):
     """A Monte Carlo run's figures: those of :func:`of_cosimulation`, the spec and chatter flags, and
-    whether the controller's b stayed below the plant's gain along the run (the drawn vehicle's B)."""
+    whether the controller's b stayed below the plant's gain along the run (the drawn vehicle's B, the faulty
+    elevator's from the fault on)."""
     plant = {name.split(".", 1)[1]: value for name, value in drawn.items() if name.startswith("plant.")}
     b = drawn.get("controller.b", _paper_b())
     figures = of_cosimulation(column)
-    bound = gain_bound(column, configuration_from(plant).vehicle)
+    bound = gain_bound(column, configuration_from(plant))
     return {**figures, "lambda_min": bound, "b_respected": bound >= b, "meets_spec": meets_spec(figures),
             "clean": is_clean(figures)}
