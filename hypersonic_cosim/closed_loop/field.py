@@ -39,12 +39,12 @@ import math
 import sys
 import tempfile
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
 
 from hypersonic_cosim.fmu_plant.errors import PlantError
-from hypersonic_cosim.fmu_plant.sensors import NAVIGATION_GRADE
+from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE
 from hypersonic_cosim.fmu_reference.commands import PrefilteredStep, ReferenceParameters
 
 from .envelope import ALTITUDES, MACHS, RECORDED, condition_overrides
@@ -66,6 +66,10 @@ STEP_TIME = 5.0               #: a step maneuver's start, after the opening tran
 SETTLED = 0.01                #: a prefiltered step's maneuver ends when its command is within 1 % of the step [-]
 VELOCITY_SETTLE, ALTITUDE_SETTLE = 10.0, 15.0  #: the windows' start after a maneuver's end [s]
 PAPER_WINDOWS = (VELOCITY_FROM, ALTITUDE_FROM)  #: the paper's windows: |V - V_d| from 20 s, |h - h_d| from 25 s
+#: (sample period [s], lag [s]) of every channel of the navigation-grade suite: a navigation solution at
+#: 100 Hz, its filters' lag; the law tracks the h it is given, so h follows the sine late by about the lag
+#: and half the sample period (31 ft/s of h' on the sine: 0.31 ft per 10 ms)
+SENSOR_TIMING = ((0.01, 0.005), (0.01, 0.02))
 FAULT_TIME, FAULT_FACTOR, FAULT_JUDGED_AFTER = 30.0, 0.3, 10.0  #: [s], [-], [s]
 
 
@@ -152,6 +156,10 @@ def cases():
                       _items({"plant.V_noise": 0.5, "plant.h_noise": 2.0})))
     table.append(Case("sensors", "the paper's, navigation grade (V, h, h_dot, V_dot, h_ddot measured)",
                       _items(sensor_overrides(NAVIGATION_GRADE))))
+    for period, lag in SENSOR_TIMING:
+        timed = replace(NAVIGATION_GRADE, sample_period=(period,) * len(CHANNELS), lag=(lag,) * len(CHANNELS))
+        table.append(Case("sensors", f"the paper's, navigation grade sampled every {period * 1e3:g} ms, lag "
+                                     f"{lag * 1e3:g} ms", _items(sensor_overrides(timed))))
     table.append(Case("fault", f"the paper's, elevator effectiveness x {FAULT_FACTOR:g} from {FAULT_TIME:g} s",
                       _items({"plant.elevator_fault_time": FAULT_TIME, "plant.elevator_fault_factor": FAULT_FACTOR}),
                       (FAULT_TIME + FAULT_JUDGED_AFTER,) * 2))
