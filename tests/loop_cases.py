@@ -10,6 +10,7 @@ from hypersonic_cosim.closed_loop.report import (
     with_papers_law,
 )
 from hypersonic_cosim.closed_loop.scenario import Scenario, at_flight_condition
+from hypersonic_cosim.fmu_plant.sensors import NAVIGATION_GRADE
 from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
 #: a vehicle off the nominal model in every factor the plant has, the controller unchanged
@@ -40,6 +41,7 @@ CASES = {
     "output_feedback_paper_law": (lambda: with_controller({**PAPERS_LAW, "measurement": 1, "Phi": 20.0}), "adaptive"),
     "noisy": (with_noise, "adaptive"),
     "noisy_output_feedback": (lambda: with_noise(with_controller(OUTPUT_FEEDBACK)), "adaptive"),
+    "navigation_grade": (lambda: with_noise(sensors=NAVIGATION_GRADE), "adaptive"),
 }
 
 

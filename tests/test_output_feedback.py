@@ -27,6 +27,8 @@ MEASURED = {
     "output_feedback": (0.07195, 0.0229, 0.03903, 0.004),
     "output_feedback_paper_law": (0.966, 0.1257, 0.04293, 0.196),
     "noisy": (0.03389, 0.01256, 0.001284, 0.004),
+    # the report's row (make demo): noise and bias on V, h, h_dot, V_dot, h_ddot (fmu_plant.sensors)
+    "navigation_grade": (0.05249, 0.04152, 0.02787, 0.004),
 }
 
 

@@ -11,7 +11,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from hypersonic_cosim.fmu_controller.description import PER_OUTPUT, winged_cone
-from hypersonic_cosim.fmu_plant.sensors import CHANNELS, Sensors
+from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE, Sensors
 from hypersonic_cosim.master.results import read_results
 
 from .direct import run
@@ -106,6 +106,8 @@ BASELINES = (
     ("derivatives supplied, sensor noise on V and h, direct loop", lambda: run(with_noise())),
     ("output feedback, sensor noise on V and h, direct loop",
      lambda: run(with_noise(with_controller(OUTPUT_FEEDBACK)))),
+    ("the navigation-grade sensors (noise, bias; V, h, h_dot, V_dot, h_ddot), direct loop",
+     lambda: run(with_noise(sensors=NAVIGATION_GRADE))),
 )
 
 
