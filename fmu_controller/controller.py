@@ -52,7 +52,8 @@ class InputTerms(NamedTuple):
     g_f: tuple             #: f basis at the network input (N_f,)
     g_mu: tuple            #: mu basis at the network input (N_mu,)
     samples: tuple = ()    #: the measured outputs y_i, the differentiators' next samples (measurement = 1)
-    excess: float = 0.0    #: dz(x) of the protected network input: its excess over the protection limit
+    excess: float = 0.0    #: dz(x + tau x') of the protected network input: its excess over the protection limit
+    protected: float = 0.0  #: the protected network input x, the next step's backward difference's start
 
 
 class Signals(NamedTuple):
@@ -126,7 +127,8 @@ class AdaptiveSlidingController:
         self._blending = any(p.blend_rate)
         #: per output, the blend's coefficients (blend_coefficients), fixed at the first step; None before it
         self.blend = None
-        self.previous_excess = None  #: dz(x) of the protected input at the last committed step, or None
+        self.previous_excess = None  #: dz(x + tau x') of the protected input at the last committed step, or None
+        self.previous_protected = 0.0  #: the protected input x at the last committed step (with previous_excess)
 
     def _fit_boundary_layer(self):
         """Phi in use: the design's Phi up to max_step, beyond it Phi last_step / max_step, so that the step
@@ -206,10 +208,12 @@ class AdaptiveSlidingController:
         """Errors, surfaces, known terms and the Gaussians at these inputs (checked: finite, sized)."""
         errors, S, v = self._surfaces(outputs, references)
         _check_finite("network_input", network_input)
-        p, excess = self.params, 0.0
-        if p.protection_gain:  # S_i + k dz(x), v_i + k d/dt dz(x) by a backward difference (section 16)
+        p, excess, x = self.params, 0.0, 0.0
+        if p.protection_gain:  # S_i + k dz(x + tau x'), v_i + k d/dt dz by backward differences (section 16)
             i, k = p.protected_output - 1, p.protection_gain
-            excess = dead_zone(float(network_input[p.protected_input - 1]), p.protection_limit)
+            x = float(network_input[p.protected_input - 1])
+            slope = 0.0 if self.previous_excess is None else (x - self.previous_protected) / self.last_step
+            excess = dead_zone(x + p.protection_lead * slope, p.protection_limit)
             rate = 0.0 if self.previous_excess is None else (excess - self.previous_excess) / self.last_step
             S = (*S[:i], S[i] + k * excess, *S[i + 1:])
             v = (*v[:i], v[i] + k * rate, *v[i + 1:])
@@ -220,7 +224,7 @@ class AdaptiveSlidingController:
         else:
             samples = tuple(float(y[0]) for y in outputs) if self.differentiators else ()
         return InputTerms(errors, S, S_norm, sliding_direction(S, S_norm), v, norm(v), self.f_basis.at_normalised(z),
-                          self.mu_basis.at_normalised(z), samples, excess)
+                          self.mu_basis.at_normalised(z), samples, excess, x)
 
     def _normalised(self, network_input, references):
         """z = (x - centre) / scale, the centre of each input marked in ``centre_reference`` the reference
@@ -344,6 +348,7 @@ class AdaptiveSlidingController:
             self.blend = tuple(blend_coefficients(e, a) for e, a in zip(signals.terms.errors, self.params.blend_rate))
         self.elapsed += dt
         self.previous_excess = signals.terms.excess
+        self.previous_protected = signals.terms.protected
         self.previous_command = signals.u
         for d, y in zip(self.differentiators, signals.terms.samples):  # measurement = 1: the samples of t_k
             if d is not None:
@@ -415,7 +420,7 @@ class AdaptiveSlidingController:
                 "filtered": None if self.filtered is None else [list(y) for y in self.filtered],
                 "elapsed": self.elapsed,
                 "blend": None if self.blend is None else [list(c) for c in self.blend],
-                "previous_excess": self.previous_excess}
+                "previous_excess": self.previous_excess, "previous_protected": self.previous_protected}
 
     def set_state(self, state):
         self._centre(state["centre"])
@@ -436,3 +441,4 @@ class AdaptiveSlidingController:
         self.blend = None if blend is None else tuple(tuple(float(x) for x in c) for c in blend)
         excess = state["previous_excess"]
         self.previous_excess = None if excess is None else float(excess)
+        self.previous_protected = float(state["previous_protected"])

@@ -78,12 +78,13 @@ class NetworkInput:
 @dataclass(frozen=True)
 class Protection:
     """Envelope protection (docs/derivation.md, section 16): keep network input ``input`` within +-``limit``
-    by the term ``gain`` dz(x) in output ``output``'s surface."""
+    by the term ``gain`` dz(x + ``lead`` x') in output ``output``'s surface."""
 
     input: str              #: a network input's name
     output: str             #: an output's name
     limit: float            #: [units of the input]
     gain: float             #: [units of the output's surface per unit of the input]
+    lead: float = 0.0       #: [s]: dz of the input led by its rate, x + lead x'; 0: dz(x)
 
 
 @dataclass(frozen=True)
@@ -123,7 +124,7 @@ class ControllerDescription:
             guard = self.protection
             values.update(protected_input=1 + [n.name for n in self.network_inputs].index(guard.input),
                           protected_output=1 + [o.name for o in self.outputs].index(guard.output),
-                          protection_limit=guard.limit, protection_gain=guard.gain)
+                          protection_limit=guard.limit, protection_gain=guard.gain, protection_lead=guard.lead)
         return ControllerParameters(**values)
 
 
@@ -307,7 +308,7 @@ def parse_description(data, source="<description>"):
             r.number(value, f"design.command_transform[{j + 1}][{i + 1}]")
     protection = None
     if "protection" in data:
-        entry = r.table(data["protection"], "protection", ("input", "output", "limit", "gain"),
+        entry = r.table(data["protection"], "protection", ("input", "output", "limit", "gain", "lead"),
                         ("input", "output", "limit", "gain"))
         if entry["input"] not in {n.name for n in network}:
             r.fail("protection.input", f"{entry['input']!r} is no network input")
@@ -316,7 +317,10 @@ def parse_description(data, source="<description>"):
         limit, gain = r.number(entry["limit"], "protection.limit"), r.number(entry["gain"], "protection.gain")
         if not (limit > 0 and gain > 0):
             r.fail("protection", f"limit = {limit!r} and gain = {gain!r} must be > 0")
-        protection = Protection(entry["input"], entry["output"], limit, gain)
+        lead = r.number(entry.get("lead", 0.0), "protection.lead")
+        if not lead >= 0:
+            r.fail("protection.lead", f"{lead!r} s must be >= 0")
+        protection = Protection(entry["input"], entry["output"], limit, gain, lead)
     text = data.get("description", f"Robust adaptive sliding controller (Xu & Mirmirani 2001) for "
                                    f"{', '.join(o.name for o in outputs)}")
     return ControllerDescription(model_name, text, tuple(outputs), tuple(commands), tuple(network), dict(design),

@@ -21,7 +21,7 @@ MAX_TRANSFORM_CONDITION = 1e8
 
 # which fields must be > 0 and which may be 0 (a modification switched off)
 _POSITIVE = ("k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width")
-_NON_NEGATIVE = ("sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu")
+_NON_NEGATIVE = ("sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu", "protection_lead")
 
 
 @dataclass(frozen=True)
@@ -87,6 +87,9 @@ class ControllerParameters:
     protected_output: int = 0
     protection_limit: float = 0.0   #: where the dead zone dz starts [units of the input]
     protection_gain: float = 0.0    #: [units of S_i per unit of the input]; 0: no protection
+    #: the protection's lead tau: dz(x + tau x'), x' the input's backward difference over the last step, so that
+    #: it acts before x reaches the limit at the rate it approaches it [s]; 0: dz(x)
+    protection_lead: float = 0.0
 
     @property
     def outputs(self):

@@ -193,6 +193,10 @@ def controller_table(description):
         parameters.append(parameter("protection_gain", product((surface, 1), (unit_in, -1)), f"Gain of the "
                                     f"protection of {guard.input} in the {guard.output} surface, S + gain "
                                     f"dz({guard.input}) (0: none)", guard.gain, ("protection_gain", None)))
+        parameters.append(parameter("protection_lead", "s", f"Lead of the protection of {guard.input}: dz of "
+                                    f"{guard.input} + lead d{guard.input}/dt, the rate by the backward difference "
+                                    f"over the last step, so that it acts before the limit (0: dz({guard.input}))",
+                                    guard.lead, ("protection_lead", None), 0.0))
     for prefix, field, what in (("f_nodes", "f_nodes", "Grid points of the f networks along"),
                                 ("mu_nodes", "mu_nodes", "Grid points of the mu network along")):
         for k, n in enumerate(network):

@@ -411,3 +411,31 @@ def test_the_blended_surfaces_start_at_zero_and_the_protection_enters_beyond_its
     assert gained.excess == pytest.approx(0.01, rel=1e-12)
     assert gained.S[1] - plain.input_terms(outputs, references, beyond).S[1] == pytest.approx(
         p.protection_gain * 0.01, rel=1e-9)
+
+
+def test_the_protection_leads_alpha_by_its_backward_difference():
+    """dz(alpha + tau alpha') (section 16), alpha' = (alpha_k - alpha_k-1) / h: before the first step the lead is 0;
+    after a step on which alpha rose by 1e-4 rad in 1 ms (0.1 rad/s), 0.5 s of lead adds 0.05 rad, so the
+    protection acts 0.05 rad below its limit; the known term gains k d/dt dz by the difference of dz."""
+    p = winged_cone().parameters()
+    assert p.protection_lead == 0.5
+    outputs, references = ((15060.0, 0.0, 0.0), (110000.0, 0.0, 0.0, 0.0)), ((15060.0, 0.0, 0.0, 0.0),
+                                                                          (110000.0, 0.0, 0.0, 0.0, 0.0))
+    at = (15060.0, 0.0, 110000.0, p.protection_limit - 0.03, 0.0, 0.18, 0.0)
+    core = AdaptiveSlidingController(replace(p, blend_rate=(0.0, 0.0)))
+    core.start_at(at)
+    first = core.input_terms(outputs, references, at)
+    assert first.excess == 0.0 and first.protected == at[3]  # no rate yet: alpha 0.03 rad inside the limit
+    core.advance(core.law(first), 1e-3)
+    rising = (*at[:3], at[3] + 1e-4, *at[4:])
+    second = core.input_terms(outputs, references, rising)
+    expected = (at[3] + 1e-4 + 0.5 * 1e-4 / 1e-3) - p.protection_limit  # 0.0201 rad past the limit, led
+    assert second.excess == pytest.approx(expected, rel=1e-9)
+    unled = AdaptiveSlidingController(replace(p, blend_rate=(0.0, 0.0), protection_lead=0.0))
+    unled.start_at(at)
+    unled.advance(unled.law(unled.input_terms(outputs, references, at)), 1e-3)
+    plain = unled.input_terms(outputs, references, rising)
+    assert plain.excess == 0.0
+    k = p.protection_gain
+    assert second.S[1] - plain.S[1] == pytest.approx(k * expected, rel=1e-9)
+    assert second.v[1] - plain.v[1] == pytest.approx(k * expected / 1e-3, rel=1e-9)

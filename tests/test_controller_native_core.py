@@ -215,7 +215,7 @@ def _flat_state(core):
         flat += [state["elapsed"], float(blend is not None), *coefficients]
     if core.params.protection_gain:
         excess = state["previous_excess"]
-        flat += [float(excess is not None), excess if excess is not None else 0.0]
+        flat += [float(excess is not None), excess if excess is not None else 0.0, state["previous_protected"]]
     return np.array(flat, dtype=float)
 
 
@@ -408,6 +408,8 @@ CASES = {
     "measurement": lambda: _winged_cone_case(OUTPUT_FEEDBACK, 10.0),
     # the host's 1 ms twice max_step: the boundary layer widened to 2 Phi from the first command on
     "beyond_max_step": lambda: _winged_cone_case({"max_step": 5e-4}, 10.0),
+    # the protection with its lead at work: the paper's maneuver passes 2 deg of alpha from 0.3 s on
+    "protected": lambda: _winged_cone_case({"protection_limit": math.radians(2.0)}, 10.0),
     "coupled_masses": lambda: _case(load_description(DESCRIPTIONS / "coupled_masses.toml"), Masses()),
     "three_outputs": lambda: _case(parse_description(tomllib.loads(THREE_OUTPUTS), "three_axis.toml"), ThreeAxis()),
     "one_output_measured": lambda: _case(parse_description(tomllib.loads(ONE_OUTPUT), "fourth_order.toml"),
@@ -478,7 +480,7 @@ def test_every_output_equals_the_python_cores(libraries, recordings, name):
 
 
 @pytest.mark.parametrize("name", ["paper", "papers_law", "measurement", "three_outputs", "one_output_measured",
-                                  "transform"])
+                                  "transform", "protected"])
 def test_the_state_is_the_python_cores_and_restores_bit_for_bit(libraries, recordings, name):
     r = recordings(name)
     lib = libraries(r.description)
@@ -555,7 +557,7 @@ def test_the_header_carries_the_pythonfmu_controllers_interface(libraries):
     dict(bandwidths=(2.5, math.nan)), dict(b=120.0), dict(f_nodes=(1, 1, 1, 1, 1, 0, 1)), dict(first_step=-1e-3),
     dict(hysteresis_initial=0), dict(measurement=2), dict(centre_at_start=(1, 0, 1, 0, 0, 0, 2)),
     dict(centre_reference=(1, 0, 3, 0, 0, 0, 0)), dict(output_filter=(0.3, -0.1)), dict(output_filter=(0.3, math.inf)),
-    dict(blend_rate=(0.7, -0.7)), dict(protection_limit=0.0), dict(protection_gain=-1.0),
+    dict(blend_rate=(0.7, -0.7)), dict(protection_limit=0.0), dict(protection_gain=-1.0), dict(protection_lead=-0.1),
     dict(command_min=(0.0, 0.5)), dict(command_rate=(0.0, -1.0)), dict(measurement=1, lipschitz=(2000.0, 0.0)),
     dict(network_scale=(100.0, 0.5, 300.0, 0.17, 0.1, 0.5, -1.0)), dict(delta_mu=1e-05, b=5e-05)])
 def test_invalid_parameters_are_refused_with_the_python_message(libraries, settings):

@@ -127,7 +127,7 @@ def _controller_expected():
         # y^(k+1) = y^(k) + ... + kappa h (y - y^) (section 12), p of (d/dt + a)^r p = 0 (section 15): per second
         expected[f"filter_crossover_{n}"] = expected[f"blend_rate_{n}"] = per_time(ONE)
     # S_h + gain dz(alpha) (section 16): the limit in alpha's unit, the gain in S_h's per alpha's
-    expected.update(protection_limit=ANGLE, protection_gain=times(S["h"], power(ANGLE, -1)))
+    expected.update(protection_limit=ANGLE, protection_gain=times(S["h"], power(ANGLE, -1)), protection_lead=TIME)
     expected["measurement"] = ONE
     for k, n in enumerate(winged_cone().network_inputs):
         unit = {"V": VELOCITY, "h": LENGTH}.get(n.name, expected.get(n.name))

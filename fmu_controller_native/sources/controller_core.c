@@ -142,7 +142,7 @@ struct ctrl_core {
     int blending;        /* a blend rate a_i > 0 */
     double *blend_rate;  /* per output, a_i [1/s] */
     int protected_input, protected_output;      /* from 1; protected_input 0: no protection */
-    double protection_limit, protection_gain;
+    double protection_limit, protection_gain, protection_lead;
     basis f, mu;
     /* state */
     double *centre, *theta_f, *theta_mu, *previous, *integral, last_step;
@@ -160,6 +160,8 @@ struct ctrl_core {
     double excess;         /* dz(x) of the protected input at the last input terms */
     int has_previous_excess;
     double previous_excess;
+    double protected_now;      /* the protected input x at the last input terms */
+    double previous_protected; /* x at the last committed step (with previous_excess) */
     /* the input terms: errors (sum r), S, S_e, v, samples (m), g_f (N_f), g_mu (N_mu); law terms lS, lS_e, lv */
     double *errors, *S, *S_e, *v, *samples, *g_f, *g_mu, *lS, *lS_e, *lv, *z, *d, *measured;
     double S_norm, v_norm, lS_norm, lv_norm;
@@ -307,9 +309,11 @@ static double transform_condition(const double *T, int m) {
 
 int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
     static const char *const positive[] = {"k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width"};
-    static const char *const non_negative[] = {"sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu"};
+    static const char *const non_negative[] = {"sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu",
+                                               "protection_lead"};
     const double positive_values[] = {p->k_pd, p->b, p->Delta, p->Phi, p->k_mu, p->f_width, p->mu_width};
-    const double non_negative_values[] = {p->sigma_v, p->sigma_f, p->sigma_mu, p->delta_mu, p->eps_mu};
+    const double non_negative_values[] = {p->sigma_v, p->sigma_f, p->sigma_mu, p->delta_mu, p->eps_mu,
+                                          p->protection_lead};
     /* the fields of real values in the record's order, for the first check (a non-finite value) */
     const struct { const char *name; const double *values; int count; } reals[] = {
         {"bandwidths", p->bandwidths, p->outputs}, {"k_pd", &p->k_pd, 0}, {"sigma_v", &p->sigma_v, 0},
@@ -323,7 +327,8 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
         {"command_transform", p->command_transform, p->outputs * p->outputs}, {"first_step", &p->first_step, 0},
         {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"lipschitz", p->lipschitz, p->outputs},
         {"output_filter", p->output_filter, p->outputs}, {"blend_rate", p->blend_rate, p->outputs},
-        {"protection_limit", &p->protection_limit, 0}, {"protection_gain", &p->protection_gain, 0}};
+        {"protection_limit", &p->protection_limit, 0}, {"protection_gain", &p->protection_gain, 0},
+        {"protection_lead", &p->protection_lead, 0}};
     writer w;
     int m = p->outputs, k, j, top;
     double bound;
@@ -352,7 +357,7 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
             put_real(&w, positive_values[k]);
             REFUSE(" must be > 0");
         }
-    for (k = 0; k < 5; k++)
+    for (k = 0; k < (int)(sizeof non_negative / sizeof non_negative[0]); k++)
         if (!(non_negative_values[k] >= 0)) {
             put(&w, "%s = ", non_negative[k]);
             put_real(&w, non_negative_values[k]);
@@ -660,6 +665,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->protected_output = p->protected_output;
     c->protection_limit = p->protection_limit;
     c->protection_gain = p->protection_gain;
+    c->protection_lead = p->protection_lead;
     copy_reals(c->cmin, p->command_min, m, 0.0);
     copy_reals(c->cmax, p->command_max, m, 0.0);
     copy_reals(c->crate, p->command_rate, m, 0.0);
@@ -896,10 +902,14 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
     c->excess = 0.0;
     if (c->protected_input) {
         /* S_i + k dz(x), v_i + k d/dt dz(x) by a backward difference (section 16) */
-        double x = network[c->protected_input - 1], limit = c->protection_limit, low = x < -limit ? -limit : x;
+        /* dz(x + tau x'), x' by the backward difference over the last step (0 before the first) */
+        double x = network[c->protected_input - 1], limit = c->protection_limit;
+        double slope = c->has_previous_excess ? (x - c->previous_protected) / c->last_step : 0.0;
+        double led = x + c->protection_lead * slope, low = led < -limit ? -limit : led;
         int i_ = c->protected_output - 1;
         double rate;
-        c->excess = x - (limit < low ? limit : low);
+        c->protected_now = x;
+        c->excess = led - (limit < low ? limit : low);
         rate = c->has_previous_excess ? (c->excess - c->previous_excess) / c->last_step : 0.0;
         c->S[i_] = c->S[i_] + c->protection_gain * c->excess;
         c->v[i_] = c->v[i_] + c->protection_gain * rate;
@@ -1108,6 +1118,7 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
     }
     c->elapsed += dt;
     c->previous_excess = c->excess;
+    c->previous_protected = c->protected_now;
     c->has_previous_excess = 1;
     memcpy(c->previous, c->u, sizeof(double) * (size_t)m);
     for (j = 0; j < m; j++) c->previous_known[j] = 1;
@@ -1147,7 +1158,7 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
 /* layout: theta_f (m N_f), theta_mu (N_mu), sgn_h, centre (dim), previous: set, then per command (known,
  * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n; when filtering:
  * started, y^ (sum r, per output at its measurements); when blending: elapsed, started, the coefficients (sum r); when protecting: the previous
- * excess's flag and value */
+ * excess's flag and value, the previous protected input */
 size_t ctrl_state_size(const ctrl_core *c) {
     size_t size = (size_t)c->m * (size_t)c->f.size + (size_t)c->mu.size + 1 + (size_t)c->dim + 1
                   + 2 * (size_t)c->m + 1 + (size_t)c->m;
@@ -1156,7 +1167,7 @@ size_t ctrl_state_size(const ctrl_core *c) {
         if (c->measurement && c->diff[i].order > 0) size += 1 + (size_t)c->diff[i].order + 1;
     if (c->filtering) size += 1 + (size_t)c->sum_r;
     if (c->blending) size += 2 + (size_t)c->sum_r;
-    if (c->protected_input) size += 2;
+    if (c->protected_input) size += 3;
     return size;
 }
 
@@ -1193,6 +1204,7 @@ void ctrl_get_state(const ctrl_core *c, double *state) {
     if (c->protected_input) {
         state[at++] = (double)c->has_previous_excess;
         state[at++] = c->previous_excess;
+        state[at++] = c->previous_protected;
     }
 }
 
@@ -1269,6 +1281,7 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
     if (c->protected_input) {
         c->has_previous_excess = state[at++] != 0.0;
         c->previous_excess = state[at++];
+        c->previous_protected = state[at++];
     }
     c->terms_valid = c->signals_valid = 0;
     return 0;

@@ -56,6 +56,7 @@ typedef struct {
     int protected_output;             /* the output whose surface carries the protection, from 1 */
     double protection_limit;          /* where the protection's dead zone starts [units of the input] */
     double protection_gain;           /* [units of S per unit of the input]; 0: no protection */
+    double protection_lead;           /* [s]: dz(x + lead x'), x' the backward difference; 0: dz(x) */
 } ctrl_parameters;
 
 typedef struct ctrl_core ctrl_core;

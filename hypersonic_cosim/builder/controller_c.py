@@ -31,7 +31,7 @@ INTEGER_FIELDS = {"relative_degrees", "f_nodes", "mu_nodes", "centre_at_start", 
 #: fields no FMU parameter sets: fixed when the FMU is exported (the interface's shape depends on them)
 FIXED_FIELDS = ("relative_degrees", "differentiator_extra_order", "protected_input", "protected_output")
 #: fields fixed (at their record's value, 0: none) where the description has no protection to expose them for
-PROTECTION_FIELDS = ("protection_limit", "protection_gain")
+PROTECTION_FIELDS = ("protection_limit", "protection_gain", "protection_lead")
 _CAUSALITY = {"parameter": "CTRL_PARAMETER", "input": "CTRL_INPUT", "output": "CTRL_OUTPUT"}
 
 
