@@ -52,8 +52,8 @@ def test_with_sensor_noise_output_feedback_leaves_the_models_validity(direct_run
     """0.05 ft/s and 0.1 ft per 1 ms sample: differentiating h five times amplifies it past what the loop
     holds (README): the plant refuses the step where alpha passes 10 deg."""
     result = direct_runs["noisy_output_feedback"]
-    assert result["failure"].startswith("at t = 0.914 s: alpha = ")
-    assert abs(result["time"][-1] - 0.913) < 1e-9
+    assert result["failure"].startswith("at t = 1.067 s: alpha = ")  # 0.914 s before the protection's lead
+    assert abs(result["time"][-1] - 1.066) < 1e-9
 
 
 def test_with_sensor_noise_supplied_derivatives_track_and_the_filters_keep_the_elevator_still(direct_runs):
