@@ -25,7 +25,7 @@ from .control_law import compensated_gain, control, control_effort, known_model_
 from .differentiator import Differentiator
 from .errors import InvalidInputError
 from .network import GaussianBasis
-from .parameters import ControllerParameters
+from .parameters import ControllerParameters, measured_orders
 from .reductions import dot, fsum, matvec, norm, quadratic_form
 from .surfaces import (
     blend_coefficients,
@@ -51,7 +51,8 @@ class InputTerms(NamedTuple):
     v_norm: float          #: ||v||
     g_f: tuple             #: f basis at the network input (N_f,)
     g_mu: tuple            #: mu basis at the network input (N_mu,)
-    samples: tuple = ()    #: the measured outputs y_i, the differentiators' next samples (measurement = 1)
+    #: per output, what its filters and differentiator take in: the measured orders, the estimates above them
+    samples: tuple = ()
     excess: float = 0.0    #: dz(x + tau x') of the protected network input: its excess over the protection limit
     protected: float = 0.0  #: the protected network input x, the next step's backward difference's start
 
@@ -115,13 +116,18 @@ class AdaptiveSlidingController:
         #: the command transform's rows (u = T w), or () for none: the law's w is then the command itself
         self._transform = tuple(T[j * m:(j + 1) * m] for j in range(m)) if T else ()
         self._mixing = tuple(zip(*self._transform))  #: T^T's rows: what the law's surfaces are mixed by
-        #: measurement = 1: per output, the differentiator of order r_i - 1 (None for r_i = 1: y alone)
+        #: per output, how many of y_i, y_i', ... are measured: all r_i (measurement = 0), y_i alone (1), all but
+        #: the highest (2)
+        self._measured = tuple(measured_orders(r, p.measurement) for r in p.relative_degrees)
+        #: measurement >= 1: per output, the differentiator of the highest measured order y_i^(m_i - 1), of order
+        #: r_i - m_i + the extra order, estimating the rest (None where it has no order: all measured)
         extra = p.differentiator_extra_order
-        self.differentiators = tuple(Differentiator(r - 1 + extra, L) if r - 1 + extra > 0 else None
-                                     for r, L in zip(p.relative_degrees, p.lipschitz)) if p.measurement else ()
-        #: with output_filter (and the derivatives supplied): per output, the complementary filters' y^ of its
-        #: orders 0 ... max(1, r - 1) - 1; None before a step
-        self._filtering = any(p.output_filter) and not p.measurement
+        self.differentiators = tuple(Differentiator(r - n + extra, L) if r - n + extra > 0 else None
+                                     for r, n, L in zip(p.relative_degrees, self._measured, p.lipschitz)) \
+            if p.measurement else ()
+        #: with output_filter (and more than y_i measured: measurement 0 or 2): per output, the complementary
+        #: filters' y^ of its orders 0 ... max(1, r - 1) - 1; None before a step
+        self._filtering = any(p.output_filter) and p.measurement != 1
         self.filtered = None
         self.elapsed = 0.0  #: the time since the first step [s]: the blend's clock
         self._blending = any(p.blend_rate)
@@ -161,28 +167,32 @@ class AdaptiveSlidingController:
 
     # -- what the inputs alone determine -------------------------------------
     def measured_derivatives(self, outputs):
-        """Per output, (y_i, y_i', ..., y_i^(r_i - 1)): as supplied, or with measurement = 1 the measured y_i
-        and the differentiator's estimates of its derivatives (zero before its first sample: a signal at rest,
-        as at the trim the loop starts from). Supplied derivatives are then ignored."""
+        """Per output, (y_i, y_i', ..., y_i^(r_i - 1)): as supplied, or with measurement >= 1 the measured
+        orders y_i ... y_i^(m_i - 1) and the differentiator's estimates of the rest, the derivatives of
+        y_i^(m_i - 1) (zero before its first sample: a signal at rest, as at the trim the loop starts from).
+        Supplied derivatives above the measured orders are then ignored."""
         if not self.differentiators:
             return outputs
         estimated = []
-        for (i, r, _), d in zip(self._channels, self.differentiators):
-            y = float(outputs[i][0])
-            estimated.append((y, *(d.z[1:r] if d is not None and d.z is not None else (0.0,) * (r - 1))))
+        for (i, r, _), n, d in zip(self._channels, self._measured, self.differentiators):
+            y = tuple(float(x) for x in outputs[i][:n])
+            estimated.append((*y, *(d.z[1:r - n + 1] if d is not None and d.z is not None else (0.0,) * (r - n))))
         return estimated
 
     def _surfaces(self, outputs, references):
+        """(errors, S, v, the measured orders with the differentiators' estimates above them): the last, what the
+        filters and the differentiators take in over the step."""
         errors, S, v = [], [], []
+        if self.differentiators:
+            for i, n in enumerate(self._measured):
+                _check_finite(f"y{i + 1}", outputs[i][:n])
+            outputs = self.measured_derivatives(outputs)
+        composed = outputs
         if self._filtering and self.filtered is not None:  # y_i, ..., y_i^(n-1) -> their y^, y^(r-1) as supplied
             for i, y_hat in enumerate(self.filtered):
                 _check_finite(f"y{i + 1}", outputs[i][:len(y_hat)])  # the measurements the filters take in next
             outputs = [(*y_hat, *y[len(y_hat):]) if kappa else y
                        for y, y_hat, kappa in zip(outputs, self.filtered, self.params.output_filter)]
-        if self.differentiators:
-            for i in range(len(outputs)):
-                _check_finite(f"y{i + 1}", outputs[i][:1])
-            outputs = self.measured_derivatives(outputs)
         for i, r, lam in self._channels:
             measured, commanded = outputs[i], references[i]
             if len(measured) != r or len(commanded) != r + 1:
@@ -202,11 +212,11 @@ class AdaptiveSlidingController:
                 e, top = tuple(x - y for x, y in zip(e, blend)), top + blend[r]
             S.append(sliding_surface(e, lam))
             v.append(known_term(e, top, lam))
-        return tuple(errors), tuple(S), tuple(v)
+        return tuple(errors), tuple(S), tuple(v), composed
 
     def input_terms(self, outputs, references, network_input):
         """Errors, surfaces, known terms and the Gaussians at these inputs (checked: finite, sized)."""
-        errors, S, v = self._surfaces(outputs, references)
+        errors, S, v, composed = self._surfaces(outputs, references)
         _check_finite("network_input", network_input)
         p, excess, x = self.params, 0.0, 0.0
         if p.protection_gain:  # S_i + k dz(x + tau x'), v_i + k d/dt dz by backward differences (section 16)
@@ -219,10 +229,10 @@ class AdaptiveSlidingController:
             v = (*v[:i], v[i] + k * rate, *v[i + 1:])
         z = self._normalised(network_input, references)  # both networks share the normalisation
         S_norm = norm(S)
-        if self._filtering:  # what the filters take in over the step: (y_i, y_i', ..., y_i^(r_i - 1))
-            samples = tuple(tuple(float(x) for x in y) for y in outputs)
-        else:
-            samples = tuple(float(y[0]) for y in outputs) if self.differentiators else ()
+        # what the filters and differentiators take in over the step: (y_i, y_i', ..., y_i^(r_i - 1)), the
+        # measured orders as measured and the differentiators' estimates above them
+        samples = tuple(tuple(float(x) for x in y) for y in composed) if self._filtering or self.differentiators \
+            else ()
         return InputTerms(errors, S, S_norm, sliding_direction(S, S_norm), v, norm(v), self.f_basis.at_normalised(z),
                           self.mu_basis.at_normalised(z), samples, excess, x)
 
@@ -305,7 +315,7 @@ class AdaptiveSlidingController:
         the law's plant is T^T S' = T^T (f + v) + (T^T B T) w: both laws take the mixed surfaces,
         known terms and drift and T^T B T for B (mu = S_e^T (T^T B T) S_e), and both commands are u = T w.
         """
-        errors, S, v = self._surfaces(outputs, references)
+        errors, S, v, _ = self._surfaces(outputs, references)
         B = tuple(tuple(float(b) for b in row) for row in B)
         f = tuple(float(x) for x in f)
         T = self._transform
@@ -350,9 +360,9 @@ class AdaptiveSlidingController:
         self.previous_excess = signals.terms.excess
         self.previous_protected = signals.terms.protected
         self.previous_command = signals.u
-        for d, y in zip(self.differentiators, signals.terms.samples):  # measurement = 1: the samples of t_k
+        for d, n, y in zip(self.differentiators, self._measured, signals.terms.samples):  # the samples of t_k
             if d is not None:
-                d.step(y, dt)
+                d.step(y[n - 1], dt)
         if self._filtering:
             self.filtered = self._filter_step(signals.terms.samples, dt)
         p = self.params

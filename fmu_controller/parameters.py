@@ -164,17 +164,19 @@ class ControllerParameters:
         if self.differentiator_extra_order not in (0, 1):
             raise InvalidParameterError(f"differentiator_extra_order = {self.differentiator_extra_order!r} must be "
                                         f"0 or 1")
-        if self.measurement not in (0, 1):
-            raise InvalidParameterError(f"measurement = {self.measurement!r} must be 0 (derivatives supplied) or 1 "
-                                        f"(outputs only)")
-        if self.measurement == 1:
+        if self.measurement not in (0, 1, 2):
+            raise InvalidParameterError(f"measurement = {self.measurement!r} must be 0 (derivatives supplied), 1 "
+                                        f"(outputs only) or 2 (all but the highest derivative)")
+        if self.measurement:
             if len(self.lipschitz) != m or not all(L > 0 for L in self.lipschitz):
                 raise InvalidParameterError(f"lipschitz = {self.lipschitz!r} must hold {m} values > 0 with "
-                                            f"measurement = 1")
-            top = max(self.relative_degrees) - 1 + self.differentiator_extra_order
+                                            f"measurement = {self.measurement}")
+            top = max(r - measured_orders(r, self.measurement) for r in self.relative_degrees) \
+                + self.differentiator_extra_order
             if top > MAX_DIFFERENTIATOR_ORDER:
-                raise InvalidParameterError(f"relative_degrees = {self.relative_degrees!r}: measurement = 1 needs a "
-                                            f"differentiator of order {top}, at most {MAX_DIFFERENTIATOR_ORDER}")
+                raise InvalidParameterError(f"relative_degrees = {self.relative_degrees!r}: measurement = "
+                                            f"{self.measurement} needs a differentiator of order {top}, at most "
+                                            f"{MAX_DIFFERENTIATOR_ORDER}")
         if self.output_filter and (len(self.output_filter) != m or not all(k >= 0 for k in self.output_filter)):
             raise InvalidParameterError(f"output_filter = {self.output_filter!r} must hold {m} values >= 0 [1/s]")
         if self.blend_rate and (len(self.blend_rate) != m or not all(a >= 0 for a in self.blend_rate)):
@@ -194,6 +196,13 @@ class ControllerParameters:
         if not self.b > bound:
             raise InvalidParameterError(f"b = {self.b!r} must exceed 2 (delta_mu + eps_mu) + Delta = {bound:.6g}")
         return self
+
+
+def measured_orders(r, measurement):
+    """How many of an output's r orders y, y', ..., y^(r-1) are measured in ``measurement`` mode: all (0), y alone
+    (1), all but the highest (2: what an inertial navigation solution gives; y alone for r = 1); a differentiator
+    of the highest measured order estimates the rest (docs/derivation.md, section 12)."""
+    return (r, 1, max(1, r - 1))[measurement]
 
 
 def transform_condition(T, m):

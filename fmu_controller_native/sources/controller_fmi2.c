@@ -40,11 +40,12 @@
 #endif
 /* ctrl_get_state's layout (controller_core.c): weights, sgn_h, centre, previous command (set flag, then per
  * command known and value), last step, integral, per output with a differentiator its flag and z_0..z_n,
- * n = r_i - 1 + extra order <= r_i, with the complementary filters their flag and y^ per output, with the
- * blends the clock, a flag and the coefficients (sum r_i), with the protection a flag and the last excess */
+ * n <= r_i - 1 + extra order <= r_i, with the complementary filters their flag and y^ (sum r_i; measurement 2
+ * has both), with the blends the clock, a flag and the coefficients (sum r_i), with the protection a flag, the
+ * last excess and the last protected input */
 #define CTRL_STATE_CAPACITY (CTRL_OUTPUTS * CTRL_F_CAPACITY + CTRL_MU_CAPACITY + 1 + CTRL_NETWORK_INPUTS + 1 \
                              + 2 * CTRL_OUTPUTS + 1 + CTRL_OUTPUTS + CTRL_MEASURED_SIZE + 2 * CTRL_OUTPUTS \
-                             + 1 + CTRL_OUTPUTS + 2 + CTRL_MEASURED_SIZE + 2)
+                             + 1 + CTRL_MEASURED_SIZE + 2 + CTRL_MEASURED_SIZE + 3)
 
 /* plain data (no pointers): an FMU state is a copy of it */
 struct model_data {
@@ -137,6 +138,12 @@ static ctrl_core *core_of(model_data *m, void **cache, char reason[MODEL_REASON]
     if (*cache != NULL) return *cache;  /* it holds m->state: each call that changes one copies it to the other */
     core = new_core(m->values, m->initialized, reason);
     if (core == NULL) return NULL;
+    if (ctrl_state_size(core) > CTRL_STATE_CAPACITY) {  /* the layout above outgrown: refuse, never overrun */
+        snprintf(reason, MODEL_REASON, "the core's state (%d values) exceeds the %d this FMU holds",
+                 (int)ctrl_state_size(core), CTRL_STATE_CAPACITY);
+        ctrl_free(core);
+        return NULL;
+    }
     if (!m->initialized) {
         m->state_size = (int)ctrl_state_size(core);
         ctrl_get_state(core, m->state);
