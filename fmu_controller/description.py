@@ -294,8 +294,9 @@ def parse_description(data, source="<description>"):
             if design[key] not in (1, -1) or isinstance(design[key], bool):
                 r.fail("design.hysteresis_initial", f"{design[key]!r} must be 1 or -1")
         elif key in ("measurement", "differentiator_extra_order"):
-            if design[key] not in (0, 1) or isinstance(design[key], bool):
-                r.fail(f"design.{key}", f"{design[key]!r} must be 0 or 1")
+            allowed = (0, 1, 2) if key == "measurement" else (0, 1)
+            if design[key] not in allowed or isinstance(design[key], bool):
+                r.fail(f"design.{key}", f"{design[key]!r} must be {' or '.join(map(str, allowed))}")
         else:
             r.number(design[key], f"design.{key}")
     transform, m = design.get("command_transform", []), len(outputs)

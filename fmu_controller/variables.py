@@ -92,7 +92,8 @@ def controller_table(description):
     for o, names in zip(outputs, measured):
         for k, name in enumerate(names):
             what = f"Measured {o.description} {o.name}" if k == 0 else f"Measured {_ORDINALS[k - 1]} " \
-                f"derivative of {o.name} (ignored with measurement = 1: estimated from {o.name})"
+                f"derivative of {o.name} (ignored with measurement = 1: estimated from {o.name}; the highest also " \
+                f"with measurement = 2, estimated from the one below)"
             inputs.append(Variable(name, "input", per_second(o.unit, k), what, centres.get(name, 0.0)))
     for k, n in enumerate(network):
         if n.name not in measured_names:
@@ -155,11 +156,13 @@ def controller_table(description):
                                          f"k_I int S dt (0: the paper's law)"),
                           "L": (per_second(o.unit, o.relative_degree + extra), f"Lipschitz constant L >= sup "
                                 f"|{o.name}^({o.relative_degree + extra})| of the {o.name} differentiator (order "
-                                f"{o.relative_degree - 1 + extra}; used with measurement = 1, > 0 there)"),
+                                f"{o.relative_degree - 1 + extra} on {o.name} with measurement = 1, "
+                                f"{o.relative_degree - max(1, o.relative_degree - 1) + extra} on its highest measured "
+                                f"derivative with measurement = 2; > 0 there)"),
                           "filter_crossover": ("1/s", f"Crossover kappa of the complementary filters on the measured "
                                                f"{o.name} and its supplied derivatives below the highest, each "
-                                               f"carried by the next ones (measurement = 0; 0: as measured, the "
-                                               f"paper's law)"),
+                                               f"carried by the next ones (measurement = 0 or 2; 0: as measured, "
+                                               f"the paper's law)"),
                           "blend_rate": ("1/s", f"Rate a of the blend p, (d/dt + a)^{o.relative_degree} p = 0 "
                                          f"through the first step's {o.name} errors: the {o.name} surface on e - p "
                                          f"starts at zero (0: the paper's surface)")}[key]
@@ -219,8 +222,10 @@ def controller_table(description):
                                     ("centre_reference", k), 0, len(outputs), "Integer"))
     parameters.append(parameter("measurement", "1", "0: the measured outputs' derivatives are inputs; 1: only the "
                                 "outputs are measured, their derivatives estimated by Levant differentiators "
-                                "(the derivative inputs are then ignored)", design["measurement"],
-                                ("measurement", None), 0, 1, "Integer"))
+                                "(the derivative inputs are then ignored); 2: every derivative but the highest "
+                                "is measured, the highest estimated by a Levant differentiator of the one below "
+                                "(an inertial navigation solution)", design["measurement"],
+                                ("measurement", None), 0, 2, "Integer"))
     parameters.append(parameter("hysteresis_initial", "1", "sgn_h before the first step: +1 or -1",
                                 design["hysteresis_initial"], ("hysteresis_initial", None), -1, 1, "Integer"))
     for j, c in enumerate(commands):

@@ -3,6 +3,7 @@ from dataclasses import replace
 
 from hypersonic_cosim.closed_loop.direct import run
 from hypersonic_cosim.closed_loop.report import (
+    NAVIGATION_MEASUREMENT,
     OUTPUT_FEEDBACK,
     PAPERS_LAW,
     with_controller,
@@ -42,6 +43,7 @@ CASES = {
     "noisy": (with_noise, "adaptive"),
     "noisy_output_feedback": (lambda: with_noise(with_controller(OUTPUT_FEEDBACK)), "adaptive"),
     "navigation_grade": (lambda: with_noise(sensors=NAVIGATION_GRADE), "adaptive"),
+    "navigation_measured": (lambda: with_noise(with_controller(NAVIGATION_MEASUREMENT), NAVIGATION_GRADE), "adaptive"),
 }
 
 

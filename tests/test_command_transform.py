@@ -210,7 +210,7 @@ def test_the_known_model_law_takes_the_congruent_gain():
         plant.x = rng.normal(size=4)
         outputs, references, x = plant.inputs(rng.uniform(0.0, 10.0))
         ours, law_2_8 = core.known_model_command(outputs, references, plant.f(x), plant.B)
-        _, S, v = core._surfaces(outputs, references)
+        _, S, v, _ = core._surfaces(outputs, references)
         S_mixed, v_mixed, f_mixed = T.T @ S, T.T @ v, T.T @ plant.f(x)
         S_e = S_mixed / np.linalg.norm(S_mixed)
         mu = S_e @ A @ S_e

@@ -143,7 +143,7 @@ def test_control_law_equals_known_model_law_with_exact_estimates():
         refs = [RNG.normal(size=3), RNG.normal(size=3)]
         ours, law_2_8 = controller.known_model_command(plant.outputs(x), refs, plant.f(x), plant.B(x))
         # (2.10) written out: u = -[S_e^T (f + v) + k_PD ||S||] / mu * S_e
-        _, S, v = controller._surfaces(plant.outputs(x), refs)
+        _, S, v, _ = controller._surfaces(plant.outputs(x), refs)
         S_e = S / np.linalg.norm(S)
         mu = S_e @ plant.B(x) @ S_e
         law_2_10 = -(S_e @ (plant.f(x) + v) + params.k_pd * np.linalg.norm(S)) / mu * S_e

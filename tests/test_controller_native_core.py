@@ -28,7 +28,7 @@ from test_export import THREE_OUTPUTS, _rates, _references
 
 from hypersonic_cosim.builder.controller_c import write
 from hypersonic_cosim.closed_loop.direct import controller_inputs
-from hypersonic_cosim.closed_loop.report import OUTPUT_FEEDBACK, PAPERS_LAW
+from hypersonic_cosim.closed_loop.report import NAVIGATION_MEASUREMENT, OUTPUT_FEEDBACK, PAPERS_LAW
 from hypersonic_cosim.closed_loop.scenario import Scenario
 from hypersonic_cosim.fmu_controller.controller import AdaptiveSlidingController
 from hypersonic_cosim.fmu_controller.description import DESCRIPTIONS, load_description, parse_description, winged_cone
@@ -406,6 +406,8 @@ CASES = {
     "paper": lambda: _winged_cone_case(None, 60.0),
     "papers_law": lambda: _winged_cone_case(PAPERS_LAW, 10.0),
     "measurement": lambda: _winged_cone_case(OUTPUT_FEEDBACK, 10.0),
+    # V'' and h''' estimated from V' and h'' (measurement = 2), the complementary filters on the orders below
+    "navigation": lambda: _winged_cone_case(NAVIGATION_MEASUREMENT, 10.0),
     # the host's 1 ms twice max_step: the boundary layer widened to 2 Phi from the first command on
     "beyond_max_step": lambda: _winged_cone_case({"max_step": 5e-4}, 10.0),
     # the protection with its lead at work: the paper's maneuver passes 2 deg of alpha from 0.3 s on
@@ -480,7 +482,7 @@ def test_every_output_equals_the_python_cores(libraries, recordings, name):
 
 
 @pytest.mark.parametrize("name", ["paper", "papers_law", "measurement", "three_outputs", "one_output_measured",
-                                  "transform", "protected"])
+                                  "transform", "protected", "navigation"])
 def test_the_state_is_the_python_cores_and_restores_bit_for_bit(libraries, recordings, name):
     r = recordings(name)
     lib = libraries(r.description)
@@ -555,7 +557,7 @@ def test_the_header_carries_the_pythonfmu_controllers_interface(libraries):
 @pytest.mark.parametrize("settings", [
     dict(Phi=0.0), dict(k_pd=-1.0), dict(sigma_mu=-0.5), dict(k_f=(5.0, 0.0)), dict(k_I=(0.5, -0.1)),
     dict(bandwidths=(2.5, math.nan)), dict(b=120.0), dict(f_nodes=(1, 1, 1, 1, 1, 0, 1)), dict(first_step=-1e-3),
-    dict(hysteresis_initial=0), dict(measurement=2), dict(centre_at_start=(1, 0, 1, 0, 0, 0, 2)),
+    dict(hysteresis_initial=0), dict(measurement=3), dict(centre_at_start=(1, 0, 1, 0, 0, 0, 2)),
     dict(centre_reference=(1, 0, 3, 0, 0, 0, 0)), dict(output_filter=(0.3, -0.1)), dict(output_filter=(0.3, math.inf)),
     dict(blend_rate=(0.7, -0.7)), dict(protection_limit=0.0), dict(protection_gain=-1.0), dict(protection_lead=-0.1),
     dict(command_min=(0.0, 0.5)), dict(command_rate=(0.0, -1.0)), dict(measurement=1, lipschitz=(2000.0, 0.0)),
@@ -597,7 +599,8 @@ def test_fsum_is_correctly_rounded(libraries):
 @pytest.mark.parametrize("name, variable, refused", [
     ("paper", "V_dot", True), ("paper", "h_d_ddddot", True), ("paper", "gamma", True), ("paper", "h", True),
     ("measurement", "V_dot", False),  # measurement = 1: the derivative inputs are ignored
-    ("measurement", "V", True)])
+    ("measurement", "V", True),
+    ("navigation", "h_dddot", False), ("navigation", "h_ddot", True)])  # measurement = 2: only the highest ignored
 def test_a_non_finite_input_is_refused_with_the_python_message(libraries, recordings, name, variable, refused):
     r = recordings(name)
     names = [v.name for v in r.table if v.causality == "input"]

@@ -12,6 +12,7 @@ from fmi_support import CONTROLLER_INPUTS, Slave, controller_fmu_inputs
 from hypersonic_cosim.closed_loop.direct import controller_inputs, start
 from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, of_direct
 from hypersonic_cosim.closed_loop.report import (
+    NAVIGATION_MEASUREMENT,
     OUTPUT_FEEDBACK,
     SENSOR_NOISE,
     controller_overrides,
@@ -29,6 +30,8 @@ MEASURED = {
     "noisy": (0.03389, 0.01256, 0.001284, 0.004),
     # the report's row (make demo): noise and bias on V, h, h_dot, V_dot, h_ddot (fmu_plant.sensors)
     "navigation_grade": (0.05249, 0.04152, 0.02787, 0.004),
+    # the same suite, V'' and h''' estimated from V_dot and h_ddot (measurement = 2, Phi 300, k_I 2)
+    "navigation_measured": (0.2572, 0.2282, 0.04029, 0.106),
 }
 
 
@@ -64,17 +67,22 @@ def test_with_sensor_noise_supplied_derivatives_track_and_the_filters_keep_the_e
     assert f["chatter_deg"] < 0.05 * CHATTER_LIMIT
 
 
-def test_the_derivative_inputs_are_ignored_in_output_feedback(built_fmus):
-    """measurement = 1: NaN in every derivative input changes nothing; the outputs are the core's."""
-    scenario = with_controller(OUTPUT_FEEDBACK)
+@pytest.mark.parametrize("fmu_name", ["AdaptiveSlidingController.fmu", "AdaptiveSlidingControllerNative.fmu"])
+@pytest.mark.parametrize("mode, ignored", [
+    (OUTPUT_FEEDBACK, {"V_dot", "V_ddot", "h_dot", "h_ddot", "h_dddot"}),  # measurement = 1: every derivative
+    (NAVIGATION_MEASUREMENT, {"V_ddot", "h_dddot"})])  # measurement = 2: the highest, estimated from the one below
+def test_the_derivative_inputs_are_ignored_in_output_feedback(built_fmus, fmu_name, mode, ignored):
+    """Any finite value in the derivative inputs a measurement mode estimates changes nothing; the outputs are
+    the Python core's, through either controller FMU."""
+    scenario = with_controller(mode)
     _, plant = scenario.plant.start()
     core = AdaptiveSlidingController(scenario.controller)
     start(core, plant)
     velocity, altitude = scenario.reference.commands()
-    derivative_inputs = {"V_dot", "V_ddot", "h_dot", "h_ddot", "h_dddot"}
+    derivative_inputs = ignored
     names = [v.name for v in CONTROLLER_INPUTS]
-    settings = {name.split(".", 1)[1]: value for name, value in controller_overrides(OUTPUT_FEEDBACK).items()}
-    with Slave(built_fmus["AdaptiveSlidingController.fmu"], parameters=settings) as fmu:
+    settings = {name.split(".", 1)[1]: value for name, value in controller_overrides(mode).items()}
+    with Slave(built_fmus[fmu_name], parameters=settings) as fmu:
         for k in range(300):
             grouped = controller_inputs(plant, k * 1e-3, velocity, altitude)
             inputs = dict(zip(names, controller_fmu_inputs(*grouped, plant.elevator)))

@@ -151,7 +151,8 @@ struct ctrl_core {
     differentiator *diff;
     int filtered_started;  /* 0: no step yet (Python's filtered = None) */
     double *filtered;      /* per output at measured_at, the filters' y^ of orders 0 .. filtered_orders(r) - 1 */
-    double *raw;           /* the measured inputs of the last input terms (sum r), what the filters take in */
+    double *raw;           /* the measured orders and the estimates above them at the last input terms (sum r): what the
+                            * filters and the differentiators take in */
     double elapsed;        /* the time since the first step [s]: the blend's clock */
     int blend_started;     /* 0: the blend's coefficients not yet fixed (Python's blend = None) */
     double *blend;         /* per output, c_0..c_(r_i - 1) (at weight_at[i]) */
@@ -307,6 +308,12 @@ static double transform_condition(const double *T, int m) {
     return cond;
 }
 
+/* parameters.measured_orders: how many of an output's r orders are measured in a measurement mode: all (0), y
+ * alone (1), all but the highest (2; y alone for r = 1) */
+static int measured_orders(int r, int measurement) {
+    return measurement == 0 ? r : measurement == 1 ? 1 : (r > 1 ? r - 1 : 1);
+}
+
 int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
     static const char *const positive[] = {"k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width"};
     static const char *const non_negative[] = {"sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu",
@@ -445,9 +452,10 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
         }
     if (p->differentiator_extra_order != 0 && p->differentiator_extra_order != 1)
         REFUSE("differentiator_extra_order = %d must be 0 or 1", p->differentiator_extra_order);
-    if (p->measurement != 0 && p->measurement != 1)
-        REFUSE("measurement = %d must be 0 (derivatives supplied) or 1 (outputs only)", p->measurement);
-    if (p->measurement == 1) {
+    if (p->measurement < 0 || p->measurement > 2)
+        REFUSE("measurement = %d must be 0 (derivatives supplied), 1 (outputs only) or 2 (all but the highest "
+               "derivative)", p->measurement);
+    if (p->measurement) {
         for (k = 0; k < m; k++)
             if (!p->lipschitz || !(p->lipschitz[k] > 0)) {
                 put(&w, "lipschitz = ");
@@ -455,15 +463,18 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
                     put_reals(&w, p->lipschitz, m);
                 else
                     put(&w, "()");
-                REFUSE(" must hold %d values > 0 with measurement = 1", m);
+                REFUSE(" must hold %d values > 0 with measurement = %d", m, p->measurement);
             }
-        for (top = 0, k = 0; k < m; k++)
-            if (p->relative_degrees[k] - 1 + p->differentiator_extra_order > top)
-                top = p->relative_degrees[k] - 1 + p->differentiator_extra_order;
+        for (top = 0, k = 0; k < m; k++) {
+            int r = p->relative_degrees[k], order = r - measured_orders(r, p->measurement);
+            if (order > top) top = order;
+        }
+        top += p->differentiator_extra_order;
         if (top > MAX_ORDER) {
             put(&w, "relative_degrees = ");
             put_integers(&w, p->relative_degrees, m);
-            REFUSE(": measurement = 1 needs a differentiator of order %d, at most %d", top, MAX_ORDER);
+            REFUSE(": measurement = %d needs a differentiator of order %d, at most %d", p->measurement, top,
+                   MAX_ORDER);
         }
     }
     for (k = 0; p->output_filter && k < m; k++)
@@ -691,7 +702,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->mu_initial = p->mu_initial;
     c->max_step = p->max_step;
     c->measurement = p->measurement;
-    for (k = 0; k < m; k++) c->filtering |= c->kappa[k] > 0.0 && !p->measurement;
+    for (k = 0; k < m; k++) c->filtering |= c->kappa[k] > 0.0 && p->measurement != 1;
     if (basis_make(&c->f, c->f_nodes, dim, p->f_width) || basis_make(&c->mu, c->mu_nodes, dim, p->mu_width))
         goto out_of_memory;
     f_size = c->f.size;
@@ -741,7 +752,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     fit_boundary_layer(c);
     if (p->measurement)
         for (k = 0; k < m; k++) {
-            c->diff[k].order = c->r[k] - 1 + p->differentiator_extra_order;
+            c->diff[k].order = c->r[k] - measured_orders(c->r[k], p->measurement) + p->differentiator_extra_order;
             c->diff[k].lipschitz = c->lipschitz[k];
         }
     if (size) message[0] = '\0';
@@ -845,25 +856,30 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
     int i, k, m = c->m;
     const double *outputs = measured;
     if (c->measurement) {
-        /* measured_derivatives: y, then the differentiator's estimates (0 before its first sample) */
+        /* measured_derivatives: the measured orders y .. y^(n-1), then the differentiator's estimates of the
+         * derivatives of y^(n-1) (0 before its first sample) */
         for (i = 0; i < m; i++)
-            if (check_finite(c, "y", i, measured + c->measured_at[i], 1)) return 1;
+            if (check_finite(c, "y", i, measured + c->measured_at[i], measured_orders(c->r[i], c->measurement)))
+                return 1;
         for (i = 0; i < m; i++) {
             double *y = c->measured + c->measured_at[i];
             const differentiator *d = &c->diff[i];
-            y[0] = measured[c->measured_at[i]];
-            for (k = 1; k < c->r[i]; k++) y[k] = d->order > 0 && d->started ? d->z[k] : 0.0;
+            int n = measured_orders(c->r[i], c->measurement);
+            for (k = 0; k < n; k++) y[k] = measured[c->measured_at[i] + k];
+            for (k = n; k < c->r[i]; k++) y[k] = d->order > 0 && d->started ? d->z[k - n + 1] : 0.0;
         }
         outputs = c->measured;
     }
+    /* what the filters and the differentiators take in over the step: the measured orders as measured and the
+     * differentiators' estimates above them */
+    memcpy(c->raw, outputs, sizeof(double) * (size_t)c->sum_r);
     if (c->filtering) {
         /* _surfaces: y_i -> y^_i once the filters have a step (the measurement, which they take in next,
-         * checked first), the derivatives as supplied; the measured inputs kept for the filters' step */
-        memcpy(c->raw, measured, sizeof(double) * (size_t)c->sum_r);
+         * checked first), the derivatives as supplied or estimated */
         if (c->filtered_started) {
             for (i = 0; i < m; i++)
-                if (check_finite(c, "y", i, measured + c->measured_at[i], filtered_orders(c->r[i]))) return 1;
-            memcpy(c->measured, measured, sizeof(double) * (size_t)c->sum_r);
+                if (check_finite(c, "y", i, c->raw + c->measured_at[i], filtered_orders(c->r[i]))) return 1;
+            memcpy(c->measured, c->raw, sizeof(double) * (size_t)c->sum_r);
             for (i = 0; i < m; i++)
                 for (k = 0; c->kappa[i] > 0.0 && k < filtered_orders(c->r[i]); k++)
                     c->measured[c->measured_at[i] + k] = c->filtered[c->measured_at[i] + k];
@@ -925,7 +941,7 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
     c->v_norm = norm(c->v, m);
     basis_at(&c->f, c->z, c->dim, c->g_f, c->d);
     basis_at(&c->mu, c->z, c->dim, c->g_mu, c->d);
-    for (i = 0; i < m; i++) c->samples[i] = measured[c->measured_at[i]];
+    for (i = 0; i < m; i++) c->samples[i] = c->raw[c->measured_at[i] + measured_orders(c->r[i], c->measurement) - 1];
     c->terms_valid = 1;
     c->signals_valid = 0;
     return 0;

@@ -24,6 +24,9 @@ PAPERS_LAW = {"k_I": (0.0, 0.0), "Phi": 10.0, "output_filter": (0.0, 0.0), "blen
               "protection_gain": 0.0, "centre_reference": (0,) * len(winged_cone().network_inputs)}
 #: Output feedback (section 12): only V and h measured, with the integral option and a wider boundary layer
 OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (0.5, 0.5), "Phi": 30.0}
+#: The navigation measurement mode (section 12): V, V', h, h', h'' measured, V'' and h''' estimated by Levant
+#: differentiators of V' and h''; the wider boundary layer and the stronger integral term the estimates' noise asks
+NAVIGATION_MEASUREMENT = {"measurement": 2, "Phi": 300.0, "k_I": (2.0, 2.0)}
 #: Sensor noise the README reports: standard deviations per 1 ms sample (section 12)
 SENSOR_NOISE = Sensors(noise=(0.05, 0.1, 0.0, 0.0, 0.0), seed=1)
 
@@ -108,6 +111,8 @@ BASELINES = (
      lambda: run(with_noise(with_controller(OUTPUT_FEEDBACK)))),
     ("the navigation-grade sensors (noise, bias; V, h, h_dot, V_dot, h_ddot), direct loop",
      lambda: run(with_noise(sensors=NAVIGATION_GRADE))),
+    ("the navigation-grade sensors, V'' and h''' estimated (measurement = 2), direct loop",
+     lambda: run(with_noise(with_controller(NAVIGATION_MEASUREMENT), NAVIGATION_GRADE))),
 )
 
 
