@@ -57,7 +57,7 @@ from .metrics import (
     of_cosimulation,
     time_on_limits,
 )
-from .report import sensor_overrides
+from .report import NAVIGATION_MEASUREMENT, controller_overrides, sensor_overrides
 
 SYSTEM = "build/HypersonicLoopAllNative.ssp"
 STOP = 60.0                   #: the stop time of a case whose windows it leaves long enough [s]
@@ -156,6 +156,11 @@ def cases():
                       _items({"plant.V_noise": 0.5, "plant.h_noise": 2.0})))
     table.append(Case("sensors", "the paper's, navigation grade (V, h, h_dot, V_dot, h_ddot measured)",
                       _items(sensor_overrides(NAVIGATION_GRADE))))
+    estimating = controller_overrides(NAVIGATION_MEASUREMENT)
+    table.append(Case("sensors", "the paper's, no noise, V'' and h''' estimated (measurement = 2, Phi 300 ft/s3, "
+                                 "k_I 2 1/s)", _items(estimating)))
+    table.append(Case("sensors", "the paper's, navigation grade, V'' and h''' estimated (measurement = 2, Phi 300 "
+                                 "ft/s3, k_I 2 1/s)", _items({**sensor_overrides(NAVIGATION_GRADE), **estimating})))
     for period, lag in SENSOR_TIMING:
         timed = replace(NAVIGATION_GRADE, sample_period=(period,) * len(CHANNELS), lag=(lag,) * len(CHANNELS))
         table.append(Case("sensors", f"the paper's, navigation grade sampled every {period * 1e3:g} ms, lag "
