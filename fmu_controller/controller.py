@@ -25,7 +25,7 @@ from .control_law import compensated_gain, control, control_effort, known_model_
 from .differentiator import Differentiator
 from .errors import InvalidInputError
 from .network import GaussianBasis
-from .parameters import ControllerParameters, measured_orders
+from .parameters import ControllerParameters, measured_orders, orders_below_highest
 from .reductions import dot, fsum, matvec, norm, quadratic_form
 from .surfaces import (
     blend_coefficients,
@@ -77,12 +77,6 @@ class Signals(NamedTuple):
     u_law: tuple           #: the law's command before the actuators' limits (T w with a command transform)
     limited: bool          #: whether a limit changed it (the weights then stay: anti-windup)
     law_terms: InputTerms  #: the surfaces and known terms the law used (with the integral term, if any)
-
-
-def _filtered_orders(r):
-    """How many of an output's r measured derivatives its complementary filters take in: all below the
-    highest, y^(r-1), which carries them (y alone for r = 1)."""
-    return max(1, r - 1)
 
 
 def _check_finite(name, values):
@@ -400,7 +394,7 @@ class AdaptiveSlidingController:
         derivatives carry each y^_i over the step, so an exact signal passes with no lag, and the measured
         y^(i) only corrects y^_i's drift, its noise through kappa / (s + kappa); the highest supplied
         derivative, y^(r-1), is taken as it is (docs/derivation.md, section 12)."""
-        previous = self.filtered or tuple(tuple(y[:_filtered_orders(len(y))]) for y in samples)
+        previous = self.filtered or tuple(tuple(y[:orders_below_highest(len(y))]) for y in samples)
         stepped = []
         for y, y_hat, kappa in zip(samples, previous, self.params.output_filter):
             if not kappa:

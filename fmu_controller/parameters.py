@@ -198,11 +198,17 @@ class ControllerParameters:
         return self
 
 
+def orders_below_highest(r):
+    """How many of an output's r orders y, y', ..., y^(r-1) lie below the highest (y alone for r = 1): what the
+    complementary filters take in, and what measurement = 2 measures."""
+    return max(1, r - 1)
+
+
 def measured_orders(r, measurement):
-    """How many of an output's r orders y, y', ..., y^(r-1) are measured in ``measurement`` mode: all (0), y alone
-    (1), all but the highest (2: what an inertial navigation solution gives; y alone for r = 1); a differentiator
-    of the highest measured order estimates the rest (docs/derivation.md, section 12)."""
-    return (r, 1, max(1, r - 1))[measurement]
+    """How many of an output's r orders are measured in ``measurement`` mode: all (0), y alone (1), all but the
+    highest (2: what an inertial navigation solution gives); a differentiator of the highest measured order
+    estimates the rest (docs/derivation.md, section 12)."""
+    return (r, 1, orders_below_highest(r))[measurement]
 
 
 def transform_condition(T, m):

@@ -90,7 +90,7 @@ MUTANTS = (
     Mutant("complementary filter without the supplied derivatives", "fmu_controller/controller.py",
            "y_hat[i] + fsum([dt ** j / math.factorial(j) * y[i + j] for j in range(1, len(y) - i)])", "y_hat[i]",
            ("tests/test_controller_laws.py",)),
-    Mutant("complementary filters on the output alone", "fmu_controller/controller.py",
+    Mutant("complementary filters on the output alone", "fmu_controller/parameters.py",
            "    return max(1, r - 1)", "    return 1", ("tests/test_controller_laws.py",)),
     Mutant("protection without its lead", "fmu_controller/controller.py",
            "dead_zone(x + p.protection_lead * slope, p.protection_limit)", "dead_zone(x, p.protection_limit)",

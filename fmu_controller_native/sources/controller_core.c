@@ -137,7 +137,8 @@ struct ctrl_core {
     int *reference_at;
     double k_pd, sigma_v, sigma_f, sigma_mu, delta_mu, Delta, b, design_Phi, k_mu, mu_initial, max_step;
     int measurement;
-    int filtering;       /* a crossover kappa_i > 0 and the derivatives supplied (measurement = 0) */
+    int *n_measured;     /* per output, how many of its orders are measured (measured_orders, fixed at creation) */
+    int filtering;       /* a crossover kappa_i > 0 and more than y measured (measurement = 0 or 2) */
     double *kappa;       /* per output, the complementary filter's crossover [1/s]; 0: none */
     int blending;        /* a blend rate a_i > 0 */
     double *blend_rate;  /* per output, a_i [1/s] */
@@ -150,7 +151,7 @@ struct ctrl_core {
     int *previous_known, has_previous, hysteresis;
     differentiator *diff;
     int filtered_started;  /* 0: no step yet (Python's filtered = None) */
-    double *filtered;      /* per output at measured_at, the filters' y^ of orders 0 .. filtered_orders(r) - 1 */
+    double *filtered;      /* per output at measured_at, the filters' y^ of its orders below the highest */
     double *raw;           /* the measured orders and the estimates above them at the last input terms (sum r): what the
                             * filters and the differentiators take in */
     double elapsed;        /* the time since the first step [s]: the blend's clock */
@@ -158,7 +159,7 @@ struct ctrl_core {
     double *blend;         /* per output, c_0..c_(r_i - 1) (at weight_at[i]) */
     double *blended;       /* p, p', ..., p^(r) of one output (max r + 1) */
     double *blend_now;     /* the coefficients one evaluation uses (max r), and q of blend_derivatives (max r) */
-    double excess;         /* dz(x) of the protected input at the last input terms */
+    double excess;         /* dz(x + tau x') of the protected input at the last input terms */
     int has_previous_excess;
     double previous_excess;
     double protected_now;      /* the protected input x at the last input terms */
@@ -308,10 +309,14 @@ static double transform_condition(const double *T, int m) {
     return cond;
 }
 
-/* parameters.measured_orders: how many of an output's r orders are measured in a measurement mode: all (0), y
- * alone (1), all but the highest (2; y alone for r = 1) */
+/* parameters.orders_below_highest: the orders of an output below y^(r-1) (y alone for r = 1), what the
+ * complementary filters take in and what measurement = 2 measures */
+static int orders_below_highest(int r) { return r > 1 ? r - 1 : 1; }
+
+/* parameters.measured_orders: how many of an output's r orders are measured: all (0), y alone (1), all but the
+ * highest (2) */
 static int measured_orders(int r, int measurement) {
-    return measurement == 0 ? r : measurement == 1 ? 1 : (r > 1 ? r - 1 : 1);
+    return measurement == 0 ? r : measurement == 1 ? 1 : orders_below_highest(r);
 }
 
 int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
@@ -560,7 +565,7 @@ void ctrl_free(ctrl_core *c) {
     free(c->lambda); free(c->k_f); free(c->k_I); free(c->lipschitz); free(c->kappa); free(c->filtered); free(c->blend_rate); free(c->blend); free(c->blended); free(c->blend_now);
     free(c->raw); free(c->cmin); free(c->cmax);
     free(c->crate); free(c->transform); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
-    free(c->measured_at); free(c->reference_at); free(c->f.centres); free(c->mu.centres);
+    free(c->measured_at); free(c->reference_at); free(c->n_measured); free(c->f.centres); free(c->mu.centres);
     free(c->centre); free(c->theta_f); free(c->theta_mu); free(c->previous); free(c->integral);
     free(c->previous_known); free(c->diff);
     free(c->errors); free(c->S); free(c->S_e); free(c->v); free(c->samples); free(c->g_f); free(c->g_mu);
@@ -630,11 +635,13 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->weight_at = integers((size_t)m);
     c->measured_at = integers((size_t)m);
     c->reference_at = integers((size_t)m);
+    c->n_measured = integers((size_t)m);
     if (!c->r || !c->f_nodes || !c->mu_nodes || !c->centre_at_start || !c->centre_reference || !c->weight_at
-        || !c->measured_at || !c->reference_at)
+        || !c->measured_at || !c->reference_at || !c->n_measured)
         goto out_of_memory;
     for (k = 0; k < m; k++) {
         c->r[k] = p->relative_degrees[k];
+        c->n_measured[k] = measured_orders(c->r[k], p->measurement);
         c->weight_at[k] = c->measured_at[k] = sum_w;
         c->reference_at[k] = sum_ref;
         sum_w += c->r[k];
@@ -752,7 +759,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     fit_boundary_layer(c);
     if (p->measurement)
         for (k = 0; k < m; k++) {
-            c->diff[k].order = c->r[k] - measured_orders(c->r[k], p->measurement) + p->differentiator_extra_order;
+            c->diff[k].order = c->r[k] - c->n_measured[k] + p->differentiator_extra_order;
             c->diff[k].lipschitz = c->lipschitz[k];
         }
     if (size) message[0] = '\0';
@@ -772,9 +779,6 @@ int ctrl_output_count(const ctrl_core *c) { return 5 * c->m + 7; }
 
 /* -- inputs --------------------------------------------------------------------------------------------- */
 /* controller._check_finite: 0, or 1 with "input NAME[k] = VALUE is not finite" */
-/* _filtered_orders: the measured orders of an output its complementary filters take in, all below y^(r-1) */
-static int filtered_orders(int r) { return r > 1 ? r - 1 : 1; }
-
 static int check_finite(ctrl_core *c, const char *name, int channel, const double *values, int n) {
     int k;
     for (k = 0; k < n; k++)
@@ -859,12 +863,12 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
         /* measured_derivatives: the measured orders y .. y^(n-1), then the differentiator's estimates of the
          * derivatives of y^(n-1) (0 before its first sample) */
         for (i = 0; i < m; i++)
-            if (check_finite(c, "y", i, measured + c->measured_at[i], measured_orders(c->r[i], c->measurement)))
+            if (check_finite(c, "y", i, measured + c->measured_at[i], c->n_measured[i]))
                 return 1;
         for (i = 0; i < m; i++) {
             double *y = c->measured + c->measured_at[i];
             const differentiator *d = &c->diff[i];
-            int n = measured_orders(c->r[i], c->measurement);
+            int n = c->n_measured[i];
             for (k = 0; k < n; k++) y[k] = measured[c->measured_at[i] + k];
             for (k = n; k < c->r[i]; k++) y[k] = d->order > 0 && d->started ? d->z[k - n + 1] : 0.0;
         }
@@ -878,10 +882,10 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
          * checked first), the derivatives as supplied or estimated */
         if (c->filtered_started) {
             for (i = 0; i < m; i++)
-                if (check_finite(c, "y", i, c->raw + c->measured_at[i], filtered_orders(c->r[i]))) return 1;
+                if (check_finite(c, "y", i, c->raw + c->measured_at[i], orders_below_highest(c->r[i]))) return 1;
             memcpy(c->measured, c->raw, sizeof(double) * (size_t)c->sum_r);
             for (i = 0; i < m; i++)
-                for (k = 0; c->kappa[i] > 0.0 && k < filtered_orders(c->r[i]); k++)
+                for (k = 0; c->kappa[i] > 0.0 && k < orders_below_highest(c->r[i]); k++)
                     c->measured[c->measured_at[i] + k] = c->filtered[c->measured_at[i] + k];
             outputs = c->measured;
         }
@@ -917,8 +921,8 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
     }
     c->excess = 0.0;
     if (c->protected_input) {
-        /* S_i + k dz(x), v_i + k d/dt dz(x) by a backward difference (section 16) */
-        /* dz(x + tau x'), x' by the backward difference over the last step (0 before the first) */
+        /* S_i + k dz(x + tau x'), v_i + k d/dt dz by backward differences over the last step, both 0 before the
+         * first (section 16) */
         double x = network[c->protected_input - 1], limit = c->protection_limit;
         double slope = c->has_previous_excess ? (x - c->previous_protected) / c->last_step : 0.0;
         double led = x + c->protection_lead * slope, low = led < -limit ? -limit : led;
@@ -941,7 +945,7 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
     c->v_norm = norm(c->v, m);
     basis_at(&c->f, c->z, c->dim, c->g_f, c->d);
     basis_at(&c->mu, c->z, c->dim, c->g_mu, c->d);
-    for (i = 0; i < m; i++) c->samples[i] = c->raw[c->measured_at[i] + measured_orders(c->r[i], c->measurement) - 1];
+    for (i = 0; i < m; i++) c->samples[i] = c->raw[c->measured_at[i] + c->n_measured[i] - 1];
     c->terms_valid = 1;
     c->signals_valid = 0;
     return 0;
@@ -1096,7 +1100,7 @@ static double rate(ctrl_core *c, double t, double s, const double *f_drift, doub
     return mu_factor(c, u_bar, rho_switch(c, mu_a));
 }
 
-/* _filter_step: per filtered output and order i < n = filtered_orders(r): y^_i(k+1) = y^_i(k) +
+/* _filter_step: per filtered output and order i < n = orders_below_highest(r): y^_i(k+1) = y^_i(k) +
  * sum_(j=1)^(r-1-i) dt^j/j! y^(i+j)(k) + kappa dt (y^(i)(k) - y^_i(k)), y^ starting at the first sample; an
  * output without a filter keeps its samples (unused) */
 static void filter_step(ctrl_core *c, double dt) {
@@ -1105,7 +1109,7 @@ static void filter_step(ctrl_core *c, double dt) {
     for (i = 0; i < c->m; i++) {
         const double *y = c->raw + c->measured_at[i];
         double *y_hat = c->filtered + c->measured_at[i];
-        for (k = 0; k < filtered_orders(c->r[i]); k++) {
+        for (k = 0; k < orders_below_highest(c->r[i]); k++) {
             double previous = c->filtered_started ? y_hat[k] : y[k], factorial = 1.0;
             fsum_start(&taylor);
             for (j = 1; j < c->r[i] - k; j++) {
@@ -1173,8 +1177,8 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
 /* -- state ---------------------------------------------------------------------------------------------- */
 /* layout: theta_f (m N_f), theta_mu (N_mu), sgn_h, centre (dim), previous: set, then per command (known,
  * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n; when filtering:
- * started, y^ (sum r, per output at its measurements); when blending: elapsed, started, the coefficients (sum r); when protecting: the previous
- * excess's flag and value, the previous protected input */
+ * started, y^ (sum r, per output at its measurements); when blending: elapsed, started, the coefficients
+ * (sum r); when protecting: the previous excess's flag and value, the previous protected input */
 size_t ctrl_state_size(const ctrl_core *c) {
     size_t size = (size_t)c->m * (size_t)c->f.size + (size_t)c->mu.size + 1 + (size_t)c->dim + 1
                   + 2 * (size_t)c->m + 1 + (size_t)c->m;
