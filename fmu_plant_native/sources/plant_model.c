@@ -225,6 +225,13 @@ static int check_fault(const plant_fault *f, char *reason) {
     return 0;
 }
 
+/* the sensor channels' true values at the present state (PlantSimulation._true_signals) */
+static void true_signals(const plant_simulation *sim, double truth[PLANT_CHANNELS]) {
+    double out[10];
+    plant_outputs(sim, sim->state, out);
+    plant_true_signals(sim->state, out, truth);
+}
+
 int plant_start(const plant_configuration *c, double time, plant_trim_point *point, plant_simulation *sim,
                 char reason[PLANT_REASON]) {
     static const char *const numerics[2] = {"alpha_limit", "max_substep"};
@@ -282,20 +289,18 @@ int plant_start(const plant_configuration *c, double time, plant_trim_point *poi
     sim->throttle = plant_applied_throttle(&c->actuators, sim->state[5]);
     sim->sensing = plant_sensors_any_active(&c->sensors);
     if (sim->sensing) {
-        double out[10], truth[PLANT_CHANNELS];
-        plant_outputs(sim, sim->state, out);
-        plant_true_signals(sim->state, out, truth);
+        double truth[PLANT_CHANNELS];
+        true_signals(sim, truth);
         plant_sensors_start(&sim->sensors, &c->sensors, time, truth);
     }
     return 0;
 }
 
 double plant_measured(const plant_simulation *sim, int channel) {
-    double out[10], truth[PLANT_CHANNELS];
+    double truth[PLANT_CHANNELS];
     if (sim->sensing && sim->sensors.active[channel]) return sim->sensors.held[channel];
     if (channel < 2) return sim->state[channel == 0 ? 0 : 2];  /* V, h: states, no outputs to evaluate */
-    plant_outputs(sim, sim->state, out);
-    plant_true_signals(sim->state, out, truth);
+    true_signals(sim, truth);
     return truth[channel];
 }
 
@@ -377,9 +382,8 @@ int plant_step(plant_simulation *sim, double beta_c, double delta_e, double dt, 
     sim->throttle = u[0];
     sim->time = end;
     if (sim->sensing) {
-        double out[10], truth[PLANT_CHANNELS];
-        plant_outputs(sim, sim->state, out);
-        plant_true_signals(sim->state, out, truth);
+        double truth[PLANT_CHANNELS];
+        true_signals(sim, truth);
         plant_sensors_advance(&sim->sensors, end, dt, truth);
     }
     return 0;
