@@ -28,6 +28,8 @@ from .errors import InvalidParameterError
 CHANNELS = ("V", "h", "h_dot", "V_dot", "h_ddot")
 #: each channel's unit (of its noise and bias too)
 CHANNEL_UNITS = ("ft/s", "ft", "ft/s", "ft/s2", "ft/s2")
+#: each channel's parameters, fields of :class:`Sensors` (the FMU parameters ``<channel>_<field>``)
+FIELDS = ("noise", "bias", "lag", "sample_period")
 _IDEAL = (0.0,) * len(CHANNELS)
 
 _MASK = (1 << 64) - 1
@@ -85,8 +87,7 @@ class Sensors:
 
     def active(self):
         """The indices of the channels that do not read their true signal exactly."""
-        return tuple(k for k in range(len(CHANNELS))
-                     if (self.noise[k], self.bias[k], self.lag[k], self.sample_period[k]) != (0.0, 0.0, 0.0, 0.0))
+        return tuple(k for k in range(len(CHANNELS)) if any(getattr(self, field)[k] != 0.0 for field in FIELDS))
 
 
 def true_signals(state, outputs):

@@ -28,16 +28,18 @@ def controller_inputs(plant, t, velocity, altitude):
     outputs = plant.outputs()
     V, h, h_1, V_1, h_2 = plant.measured(outputs)
     V_2, h_3 = outputs[1], outputs[4]
-    x = plant.state
     return ([V, V_1, V_2], [h, h_1, h_2, h_3]), (velocity.derivatives(t), altitude.derivatives(t)), \
-        (V, x[1], h, *x[3:])
+        _network(plant.state, V, h)
+
+
+def _network(x, V, h):
+    """The state ``x`` the networks take, with ``V`` and ``h`` as their sensors read them."""
+    return (V, x[1], h, *x[3:])
 
 
 def network_input(plant):
     """The state the networks take: the plant's, with V and h as their sensors read them."""
-    V, h = plant.measured()[:2]
-    x = plant.state
-    return (V, x[1], h, *x[3:])
+    return _network(plant.state, *plant.measured()[:2])
 
 
 def start(controller, plant):

@@ -156,11 +156,12 @@ def cases():
                       _items({"plant.V_noise": 0.5, "plant.h_noise": 2.0})))
     table.append(Case("sensors", "the paper's, navigation grade (V, h, h_dot, V_dot, h_ddot measured)",
                       _items(sensor_overrides(NAVIGATION_GRADE))))
-    estimating = controller_overrides(NAVIGATION_MEASUREMENT)
-    table.append(Case("sensors", "the paper's, no noise, V'' and h''' estimated (measurement = 2, Phi 300 ft/s3, "
-                                 "k_I 2 1/s)", _items(estimating)))
-    table.append(Case("sensors", "the paper's, navigation grade, V'' and h''' estimated (measurement = 2, Phi 300 "
-                                 "ft/s3, k_I 2 1/s)", _items({**sensor_overrides(NAVIGATION_GRADE), **estimating})))
+    mode, estimating = NAVIGATION_MEASUREMENT, controller_overrides(NAVIGATION_MEASUREMENT)
+    estimated = (f"V'' and h''' estimated (measurement = {mode['measurement']}, Phi {mode['Phi']:g} ft/s3, k_I "
+                 f"{mode['k_I'][0]:g} 1/s)")
+    table.append(Case("sensors", f"the paper's, no noise, {estimated}", _items(estimating)))
+    table.append(Case("sensors", f"the paper's, navigation grade, {estimated}",
+                      _items({**sensor_overrides(NAVIGATION_GRADE), **estimating})))
     for period, lag in SENSOR_TIMING:
         timed = replace(NAVIGATION_GRADE, sample_period=(period,) * len(CHANNELS), lag=(lag,) * len(CHANNELS))
         table.append(Case("sensors", f"the paper's, navigation grade sampled every {period * 1e3:g} ms, lag "

@@ -11,7 +11,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from hypersonic_cosim.fmu_controller.description import PER_OUTPUT, winged_cone
-from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE, Sensors
+from hypersonic_cosim.fmu_plant.sensors import CHANNELS, FIELDS, NAVIGATION_GRADE, Sensors
 from hypersonic_cosim.master.results import read_results
 
 from .direct import run
@@ -48,7 +48,7 @@ def controller_overrides(settings, component="controller"):
 
 def sensor_overrides(sensors=SENSOR_NOISE, component="plant"):
     """``sensors`` as the plant FMU's parameter overrides: the seed and every entry that is not 0."""
-    return {**{f"{component}.{channel}_{field}": value for field in ("noise", "bias", "lag", "sample_period")
+    return {**{f"{component}.{channel}_{field}": value for field in FIELDS
                for channel, value in zip(CHANNELS, getattr(sensors, field)) if value != 0.0},
             f"{component}.noise_seed": sensors.seed}
 
