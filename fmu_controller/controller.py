@@ -123,6 +123,9 @@ class AdaptiveSlidingController:
         #: filters' y^ of its orders 0 ... max(1, r - 1) - 1; None before a step
         self._filtering = any(p.output_filter) and p.measurement != 1
         self.filtered = None
+        #: (dt, (dt^0/0!, dt^1/1!, ...) up to the largest r - 1): the filters' Taylor coefficients, derived from the
+        #: step and kept while it stays the same
+        self._taylor = (None, ())
         self.elapsed = 0.0  #: the time since the first step [s]: the blend's clock
         self._blending = any(p.blend_rate)
         #: per output, the blend's coefficients (blend_coefficients), fixed at the first step; None before it
@@ -395,13 +398,16 @@ class AdaptiveSlidingController:
         y^(i) only corrects y^_i's drift, its noise through kappa / (s + kappa); the highest supplied
         derivative, y^(r-1), is taken as it is (docs/derivation.md, section 12)."""
         previous = self.filtered or tuple(tuple(y[:orders_below_highest(len(y))]) for y in samples)
+        if self._taylor[0] != dt:
+            self._taylor = (dt, tuple(dt ** j / math.factorial(j) for j in range(max(self.params.relative_degrees))))
+        powers = self._taylor[1]
         stepped = []
         for y, y_hat, kappa in zip(samples, previous, self.params.output_filter):
             if not kappa:
                 stepped.append(tuple(y[:len(y_hat)]))
                 continue
             stepped.append(tuple(
-                y_hat[i] + fsum([dt ** j / math.factorial(j) * y[i + j] for j in range(1, len(y) - i)])
+                y_hat[i] + fsum([powers[j] * y[i + j] for j in range(1, len(y) - i)])
                 + kappa * dt * (y[i] - y_hat[i]) for i in range(len(y_hat))))
         return tuple(stepped)
 

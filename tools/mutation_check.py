@@ -88,7 +88,7 @@ MUTANTS = (
            "self._following = tuple((k, int(i) - 1) for k, i in enumerate(p.centre_reference) if i)",
            "self._following = ()", ("tests/test_controller_laws.py",)),
     Mutant("complementary filter without the supplied derivatives", "fmu_controller/controller.py",
-           "y_hat[i] + fsum([dt ** j / math.factorial(j) * y[i + j] for j in range(1, len(y) - i)])", "y_hat[i]",
+           "y_hat[i] + fsum([powers[j] * y[i + j] for j in range(1, len(y) - i)])", "y_hat[i]",
            ("tests/test_controller_laws.py",)),
     Mutant("complementary filters on the output alone", "fmu_controller/parameters.py",
            "    return max(1, r - 1)", "    return 1", ("tests/test_controller_laws.py",)),
