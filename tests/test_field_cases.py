@@ -17,13 +17,15 @@ from hypersonic_cosim.closed_loop.field import (
     _settling,
     after_step,
     cases,
+    errors_before,
+    followed_windows,
     missing_parameters,
     passed,
     row,
     run_all,
     run_case,
 )
-from hypersonic_cosim.closed_loop.metrics import time_on_limits, tracking
+from hypersonic_cosim.closed_loop.metrics import commands, throttle_holds, time_on_limits, tracking
 from hypersonic_cosim.fmu_plant.actuators import Actuators
 from hypersonic_cosim.master import CoSimulation
 
@@ -76,8 +78,45 @@ def test_a_prefiltered_step_is_judged_10_and_15_s_after_it_is_within_1_percent()
     """1 - e^(-x) (1 + x + x^2/2 + x^3/6), the 4th-order filter's error at x = omega t: 0.0103 at 10 s,
     0.0049 at 11 s (1 rad/s); the 5th-order at 0.25 rad/s, x = 11.5 and 11.75 at 46 and 47 s: 0.0107, 0.0090."""
     assert _settling(1.0, 4) == 11.0 and _settling(0.25, 5) == 47.0
-    assert after_step(5.0, 1.0, 4) == ((26.0, 31.0), 60.0)
-    assert after_step(5.0, 0.25, 5) == ((62.0, 67.0), 100.0)  # 25 s judged at least: 92 s, to the next 10 s
+    # 25 s judged at least after a 20 s throttle hold: 76 s and 112 s, to the next 10 s
+    assert after_step(5.0, 1.0, 4) == ((26.0, 31.0), 80.0)
+    assert after_step(5.0, 0.25, 5) == ((62.0, 67.0), 120.0)
+
+
+def test_the_throttle_holds_run_from_the_first_point_on_a_limit_to_the_point_it_left():
+    t = np.arange(8.0)  # [s]
+    beta_c = np.array([0.0, 0.0, 0.4, 1.0, 1.0, 1.0, 0.5, 0.0])  # at 0 over 0-2 s, at 1 over 3-6 s, at 0 at the end
+    assert throttle_holds(t, beta_c) == [(0.0, 2.0), (3.0, 6.0), (7.0, 7.0)]
+    assert throttle_holds(t, np.full(8, 0.5)) == []
+
+
+def test_a_throttle_hold_after_the_step_postpones_the_windows_to_10_and_15_s_after_it():
+    nominal = (26.0, 31.0)  # [s]
+    assert followed_windows([], nominal, 5.0) == (nominal, None)
+    assert followed_windows([(0.0, 1.5)], nominal, 5.0) == (nominal, None)  # the opening transient's: before the step
+    assert followed_windows([(6.0, 12.0)], nominal, 5.0) == (nominal, None)  # over before the windows would move
+    assert followed_windows([(6.0, 29.7)], nominal, 5.0) == ((39.7, 44.7), 29.7)
+    assert followed_windows([(4.0, 20.0)], nominal, 5.0) == ((30.0, 35.0), 20.0)  # on the limit at the step
+    # a hold the postponed window reaches postpones it again; one begun once the windows are open does not
+    assert followed_windows([(6.0, 20.0), (28.0, 33.0), (50.0, 60.0)], nominal, 5.0) == ((43.0, 48.0), 33.0)
+    assert followed_windows([(6.0, 20.0), (30.0, 33.0)], nominal, 5.0) == ((30.0, 35.0), 20.0)
+
+
+def test_the_errors_before_the_windows_are_from_the_start_to_each_window():
+    t = np.arange(10.0)  # [s]
+    V_d, h_d = np.zeros(10), np.zeros(10)
+    V = np.array([50.0, 0, 3, 0, 0, 0, 9, 0, 0, 0])  # [ft/s]: 50 before the start, 9 at the window's opening
+    h = np.array([0.0, 0, 0, 0, 0, 7, 0, 8, 0, 0])  # [ft]: 8 at the altitude window's opening
+    results = {"time": t, "plant.V": V, "reference.V_d": V_d, "plant.h": h, "reference.h_d": h_d}
+    assert errors_before(results, 1.0, (6.0, 7.0)) == (3.0, 7.0)
+
+
+def test_the_chatter_is_taken_from_where_it_is_told():
+    t = np.arange(5.0)  # [s]
+    delta_e = np.radians([0.0, 0.3, 0.3, 0.32, 0.32])  # [rad]: 0.3 deg over 0-1 s, 0.02 deg over 2-3 s
+    late, all_of_it = (commands(t, np.full(5, 0.5), delta_e, np.zeros(5), chatter_from=start)["chatter_deg"]
+                       for start in (1.5, 1.0))  # a change counts from the point it ends at
+    assert late == pytest.approx(0.02) and all_of_it == pytest.approx(0.3)
 
 
 def test_passing_takes_the_spec_the_chatter_and_the_rate_limit_share():
@@ -139,15 +178,16 @@ def _check_rows(results, system):
 
 HANDFUL = ("Mach 15, 110,000 ft: the paper's (V +50 ft/s, h +-100 ft 0.05 Hz)", "Mach 12, 110,000 ft: V step +200 ft/s",
            "Mach 15, 110,000 ft: h sine +-300 ft, 0.05 Hz", "the paper's, 10 ms, jacobi",
-           "Mach 18, 120,000 ft: climb +2,000 ft")
+           "Mach 18, 120,000 ft: climb +2,000 ft", "Mach 18, 120,000 ft: V step -100 ft/s")
 
 
 def test_a_handful_of_cases_give_their_rows_of_the_page(system):
-    """A quick check of a few rows (a pass, a step, a failure, a host step beyond the supported ones, a climb):
+    """A quick check of a few rows (a pass, a step, a failure, a host step beyond the supported ones, a climb,
+    a step the throttle's hold postpones the windows of):
     ``pytest -k handful`` while tuning."""
     chosen = [c for c in cases() if c.name in HANDFUL]
     assert len(chosen) == len(HANDFUL)
-    _check_rows([(c, run_case(system, c.parameters, c.step, c.algorithm, c.stop, c.windows))
+    _check_rows([(c, run_case(system, c.parameters, c.step, c.algorithm, c.stop, c.windows, c.maneuver_start))
                  for c in chosen], system)
 
 

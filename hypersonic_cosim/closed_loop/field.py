@@ -13,12 +13,16 @@ Each case's figures:
   max |h - h_d| [ft] for t >= the altitude window's, both under 1 ft/s, 1 ft to meet the spec. The paper's
   maneuver keeps the paper's windows (20 s, 25 s); a sine has no end and is judged from the same 20 s,
   25 s; a prefiltered step is judged 10 s (V) and 15 s (h) after its command is within 1 % of the step
-  (:func:`after_step`: the paper's windows stand so to its own step at 0 s, within 1 % at 11 s); a fault
-  10 s after it;
+  (:func:`after_step`: the paper's windows stand so to its own step at 0 s, within 1 % at 11 s), or after
+  the throttle last left a limit it reached from the step's start on, whichever is later
+  (:func:`followed_windows`: a step the vehicle cannot follow at 0 or full thrust ends when it can); a
+  fault 10 s after it;
 * max |alpha| [deg], max |delta_e| [deg], the largest delta_e rate [deg/s], the shares of time [%] a
   command sat on a limit (:func:`~hypersonic_cosim.closed_loop.metrics.time_on_limits`: the elevator on its
   rate limit, over the run and after its first second, on its deflection limit, the throttle at 0 or 1),
-  and the chatter: the largest |delta_e(k+1) - delta_e(k)| [deg] after 20 s;
+  and the chatter: the largest |delta_e(k+1) - delta_e(k)| [deg] from the velocity window's start on (the
+  paper's 20 s; a maneuver's own transient, a fault's, is not chatter); for a step, the largest errors
+  between its start and its windows, what the held throttle left (bounded: no windup);
 * passed: the spec met, the chatter at most 0.05 deg and the elevator on its rate limit at most 1 % of the
   time after the first second; or the master's reason when the run failed (a CoSimulationError: the plant
   refusing a step beyond its alpha limit), or why it was skipped (a parameter the system's FMU does not
@@ -43,6 +47,8 @@ from dataclasses import dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
 
+import numpy as np
+
 from hypersonic_cosim.fmu_plant.errors import PlantError
 from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE
 from hypersonic_cosim.fmu_reference.commands import PrefilteredStep, ReferenceParameters
@@ -55,6 +61,7 @@ from .metrics import (
     VELOCITY_FROM,
     meets_spec,
     of_cosimulation,
+    throttle_holds,
     time_on_limits,
 )
 from .report import NAVIGATION_MEASUREMENT, controller_overrides, sensor_overrides
@@ -64,6 +71,9 @@ STOP = 60.0                   #: the stop time of a case whose windows it leaves
 JUDGED = 25.0                 #: the least time a case is judged over [s]
 STEP_TIME = 5.0               #: a step maneuver's start, after the opening transient [s]
 SETTLED = 0.01                #: a prefiltered step's maneuver ends when its command is within 1 % of the step [-]
+#: a step's run leaves room for a throttle hold this long past its command's settling, 25 s still judged [s]
+#: (the longest measured: the V step -100 ft/s at Mach 18, 120,000 ft, at 0 thrust to 29.7 s, 13.7 s past)
+HOLD_ALLOWANCE = 20.0
 VELOCITY_SETTLE, ALTITUDE_SETTLE = 10.0, 15.0  #: the windows' start after a maneuver's end [s]
 PAPER_WINDOWS = (VELOCITY_FROM, ALTITUDE_FROM)  #: the paper's windows: |V - V_d| from 20 s, |h - h_d| from 25 s
 #: (sample period [s], lag [s]) of every channel of the navigation-grade suite: a navigation solution at
@@ -82,6 +92,7 @@ class Case:
     stop: float = STOP             #: [s]
     step: float = 1e-3             #: communication step [s]
     algorithm: str = "gauss-seidel"
+    maneuver_start: float | None = None  #: a step's start [s]: a throttle hold from it on postpones the windows
 
 
 def _settling(bandwidth, order):
@@ -97,28 +108,47 @@ def _settling(bandwidth, order):
 def after_step(step_time, bandwidth, order):
     """(windows [s], stop [s]) of a prefiltered step at ``step_time`` [s] through omega^n / (s + omega)^n
     (``bandwidth`` [rad/s], n = ``order``): judged from 10 s (V), 15 s (h) after the command is within 1 %;
-    run at least 25 s past the later window's start (to the next 10 s), 60 s at least."""
+    run at least 25 s past the later window's start and a throttle hold of 20 s (to the next 10 s), 60 s at
+    least."""
     end = step_time + _settling(bandwidth, order)
     windows = (end + VELOCITY_SETTLE, end + ALTITUDE_SETTLE)
-    return windows, max(STOP, 10.0 * math.ceil((windows[1] + JUDGED) / 10.0))
+    return windows, max(STOP, 10.0 * math.ceil((windows[1] + HOLD_ALLOWANCE + JUDGED) / 10.0))
+
+
+def followed_windows(holds, windows, start):
+    """(windows [s], the end of the hold that set them [s] or None): ``windows``, or 10 s (V) and 15 s (h)
+    after the throttle last left a limit it sat on after ``start`` [s] (``holds``: [(begin, end)] [s]), a hold
+    begun before the windows open, whichever is later. A thrust command the vehicle cannot follow (below 0,
+    above full) holds the throttle, and the law cannot act on the velocity error until it leaves the limit:
+    the maneuver ends there. A hold that begins once the windows are open is judged, not waited for."""
+    held_until, nominal = start, windows
+    while True:
+        later = [end for begin, end in holds if begin < windows[0] and end > held_until]
+        if not later:
+            return windows, (None if windows == nominal else held_until)
+        held_until = max(later)
+        windows = (max(windows[0], held_until + VELOCITY_SETTLE), max(windows[1], held_until + ALTITUDE_SETTLE))
 
 
 def maneuvers():
-    """{name: (the reference's overrides, windows [s], stop [s])}: one line a maneuver."""
+    """{name: (the reference's overrides, windows [s], stop [s], the step's start [s] or None)}: one line a
+    maneuver."""
     r = ReferenceParameters()
     velocity = after_step(STEP_TIME, r.prefilter_bandwidth, r.prefilter_order)
     altitude = after_step(STEP_TIME, r.altitude_prefilter_bandwidth, r.altitude_prefilter_order)
     hold_h, hold_V = {"altitude_amplitude": 0.0}, {"velocity_step": 0.0}
     return {
-        "V step +200 ft/s": ({**hold_h, "velocity_step": 200.0, "velocity_step_time": STEP_TIME}, *velocity),
-        "V step -100 ft/s": ({**hold_h, "velocity_step": -100.0, "velocity_step_time": STEP_TIME}, *velocity),
-        "h sine +-300 ft, 0.05 Hz": ({**hold_V, "altitude_amplitude": 300.0}, PAPER_WINDOWS, STOP),
-        "h sine +-500 ft, 0.05 Hz": ({**hold_V, "altitude_amplitude": 500.0}, PAPER_WINDOWS, STOP),
-        "the paper's (V +50 ft/s, h +-100 ft 0.05 Hz)": ({}, PAPER_WINDOWS, STOP),
+        "V step +200 ft/s": ({**hold_h, "velocity_step": 200.0, "velocity_step_time": STEP_TIME}, *velocity,
+                             STEP_TIME),
+        "V step -100 ft/s": ({**hold_h, "velocity_step": -100.0, "velocity_step_time": STEP_TIME}, *velocity,
+                             STEP_TIME),
+        "h sine +-300 ft, 0.05 Hz": ({**hold_V, "altitude_amplitude": 300.0}, PAPER_WINDOWS, STOP, None),
+        "h sine +-500 ft, 0.05 Hz": ({**hold_V, "altitude_amplitude": 500.0}, PAPER_WINDOWS, STOP, None),
+        "the paper's (V +50 ft/s, h +-100 ft 0.05 Hz)": ({}, PAPER_WINDOWS, STOP, None),
         "climb +2,000 ft": ({**hold_h, **hold_V, "altitude_step": 2000.0, "altitude_step_time": STEP_TIME},
-                            *altitude),
+                            *altitude, STEP_TIME),
         "descent -2,000 ft": ({**hold_h, **hold_V, "altitude_step": -2000.0, "altitude_step_time": STEP_TIME},
-                              *altitude),
+                              *altitude, STEP_TIME),
     }
 
 
@@ -143,10 +173,10 @@ def cases():
             at = _at(mach, altitude)
             if at is None:  # Mach 10 at 120,000 ft: no equilibrium
                 continue
-            for name, (reference, windows, stop) in maneuvers().items():
+            for name, (reference, windows, stop, start) in maneuvers().items():
                 overrides = {**at, **{f"reference.{k}": v for k, v in reference.items()}}
                 table.append(Case("maneuver", f"Mach {mach:g}, {altitude:,.0f} ft: {name}", _items(overrides),
-                                  windows, stop))
+                                  windows, stop, maneuver_start=start))
     for step in (2.5e-4, 5e-4, 1e-3, 2e-3, 5e-3, 8e-3, 1e-2):
         for algorithm in ("gauss-seidel", "jacobi"):
             table.append(Case("host step", f"the paper's, {step * 1e3:g} ms, {algorithm}", paper,
@@ -192,11 +222,21 @@ def missing_parameters(system, names):
     return missing
 
 
-def run_case(system, parameters, step, algorithm, stop, windows):
+def errors_before(results, start, windows):
+    """(max |V - V_d| [ft/s], max |h - h_d| [ft]) from a maneuver's ``start`` [s] to its windows [s]: what the
+    maneuver left before it was judged (bounded where a held throttle kept the law from acting; windup
+    would grow it)."""
+    t = results["time"]
+    return tuple(float(np.abs(results[f"plant.{y}"] - results[f"reference.{y}_d"])[(t >= start) & (t < opens)].max())
+                 for y, opens in zip("Vh", windows))
+
+
+def run_case(system, parameters, step, algorithm, stop, windows, maneuver_start=None):
     """The figures of ``system`` through the master with the ``parameters`` overrides (("component.variable",
     value), ...) at ``step`` [s] in ``algorithm``'s order to ``stop`` [s], the tracking judged over
-    ``windows`` (velocity's, altitude's start [s]); {"skipped": why} where the system's FMUs lack a
-    parameter, {"failure": the master's reason} where the run failed."""
+    ``windows`` (velocity's, altitude's start [s]), for a step starting at ``maneuver_start`` [s] over the
+    windows a throttle hold postpones them to (:func:`followed_windows`); {"skipped": why} where the system's
+    FMUs lack a parameter, {"failure": the master's reason} where the run failed."""
     from hypersonic_cosim.master import CoSimulationError, simulate_ssp
     missing = missing_parameters(system, [name for name, _ in parameters])
     if missing:
@@ -210,8 +250,15 @@ def run_case(system, parameters, step, algorithm, stop, windows):
                                parameters=dict(parameters), outputs=RECORDED)
     except CoSimulationError as error:
         return {"failure": str(error).splitlines()[0]}
-    figures = {**of_cosimulation(results, *windows),
-               **time_on_limits(results["time"], results["controller.beta_c"], results["controller.delta_e"])}
+    t, held_until = results["time"], None
+    if maneuver_start is not None:
+        windows, held_until = followed_windows(throttle_holds(t, results["controller.beta_c"]), windows,
+                                               maneuver_start)
+    figures = {**of_cosimulation(results, *windows, chatter_from=windows[0]),
+               **time_on_limits(t, results["controller.beta_c"], results["controller.delta_e"]),
+               "windows": windows, "held_until": held_until}
+    if maneuver_start is not None:
+        figures["before_windows"] = errors_before(results, maneuver_start, windows)
     return {**figures, "passed": passed(figures)}
 
 
@@ -226,7 +273,7 @@ def run_all(system, table=None, workers=None):
     table = cases() if table is None else table
     # the most steps first, so that no long run is left alone at the end
     order = sorted(range(len(table)), key=lambda i: -table[i].stop / table[i].step)
-    columns = zip(*[(system, c.parameters, c.step, c.algorithm, c.stop, c.windows)
+    columns = zip(*[(system, c.parameters, c.step, c.algorithm, c.stop, c.windows, c.maneuver_start)
                     for c in (table[i] for i in order)])
     # spawned workers: each loads its FMUs fresh, whatever the parent process has loaded
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
@@ -234,10 +281,10 @@ def run_all(system, table=None, workers=None):
     return [(case, figures[i]) for i, case in enumerate(table)]
 
 
-HEADER = ["group", "case", "system", "step, order", "windows: V, h from", "stop",
-          "max abs(V - V_d)", "max abs(h - h_d)", "max abs(alpha)", "max abs(delta_e)", "max delta_e rate",
-          "delta_e on rate limit: all, after 1 s", "delta_e on deflection limit", "throttle at 0 or 1",
-          "chatter, t >= 20 s", "passed"]
+HEADER = ["group", "case", "system", "step, order", "throttle held until", "windows: V, h from", "stop",
+          "max abs(V - V_d)", "max abs(h - h_d)", "before the windows: max abs(V - V_d), abs(h - h_d)",
+          "max abs(alpha)", "max abs(delta_e)", "max delta_e rate", "delta_e on rate limit: all, after 1 s",
+          "delta_e on deflection limit", "throttle at 0 or 1", "chatter in the V window", "passed"]
 
 
 def _figure(value, unit):
@@ -246,16 +293,19 @@ def _figure(value, unit):
 
 
 def row(case, figures, system_name):
-    cells = [case.group, case.name, system_name,
-             f"{case.step * 1e3:g} ms, {case.algorithm}", f"{case.windows[0]:g} s, {case.windows[1]:g} s",
-             f"{case.stop:g} s"]
+    held, windows = figures.get("held_until"), figures.get("windows", case.windows)
+    cells = [case.group, case.name, system_name, f"{case.step * 1e3:g} ms, {case.algorithm}",
+             "-" if held is None else f"{held:g} s", f"{windows[0]:g} s, {windows[1]:g} s", f"{case.stop:g} s"]
     if "skipped" in figures or "failure" in figures:
         reason = figures.get("skipped") or figures["failure"]
         return cells + ["-"] * (len(HEADER) - len(cells) - 1) + [
             f"skipped: {reason}" if "skipped" in figures else f"no: {reason.replace('|', '/')}"]
     f = figures
+    before = f.get("before_windows")
     return cells + [
-        _figure(f["velocity_error"], "ft/s"), _figure(f["altitude_error"], "ft"), _figure(f["max_alpha_deg"], "deg"),
+        _figure(f["velocity_error"], "ft/s"), _figure(f["altitude_error"], "ft"),
+        "-" if before is None else f"{_figure(before[0], 'ft/s')}, {_figure(before[1], 'ft')}",
+        _figure(f["max_alpha_deg"], "deg"),
         _figure(f["max_elevator_deg"], "deg"), _figure(f["max_elevator_rate_deg_s"], "deg/s"),
         f"{f['elevator_rate_limited_pct']:.3g} %, {f['elevator_rate_limited_late_pct']:.3g} %",
         _figure(f["elevator_deflection_limited_pct"], "%"), _figure(f["throttle_limited_pct"], "%"),
@@ -285,12 +335,18 @@ def page(results, system, command):
         "fly from every flight condition of the envelope grid that trims (Mach 10 at 120,000 ft does not), the",
         "plant's trim and the reference's V_0, h_0 moved there, the controller unchanged. A step maneuver",
         f"starts at {STEP_TIME:g} s and is judged from 10 s (V) and 15 s (h) after its command is within 1 % of",
-        "the step; the sines and the paper's maneuver from 20 s (V) and 25 s (h), the paper's windows; the",
-        f"fault from {FAULT_JUDGED_AFTER:g} s after it. The elevator figures are of `controller.delta_e` as the",
+        "the step, or after the throttle last left a limit (0 or full thrust) it sat on from the step on",
+        "(\"throttle held until\"), whichever is later: a thrust the vehicle cannot give holds the throttle, the",
+        "law cannot act on the velocity error until it leaves the limit, and the maneuver ends there; the",
+        "errors it left before the windows are shown beside (bounded, the windup a growth would show). The",
+        "sines and the paper's maneuver are judged from 20 s (V) and 25 s (h), the paper's windows; the",
+        f"fault from {FAULT_JUDGED_AFTER:g} s after it. The chatter is the largest step-to-step change of the",
+        "elevator in the velocity window (from 20 s but for the steps and the fault, whose own transient is",
+        "not chatter). The elevator figures are of `controller.delta_e` as the",
         "master records it, the very value it sets on the plant's input `delta_e`. Passed: both errors under",
         f"1 ft/s and 1 ft in their windows, the chatter at most {CHATTER_LIMIT:g} deg and the elevator on its",
         "rate limit (a change of at least 100 deg/s times the step) at most "
-        f"{RATE_LIMITED_LIMIT:g} % of the time after the first second.",
+        f"{RATE_LIMITED_LIMIT:g} % of the time after the first second (the whole run's, transients included).",
         "", summary(results) + ".", "", table(results, Path(system).name), ""])
 
 

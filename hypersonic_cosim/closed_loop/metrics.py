@@ -53,18 +53,18 @@ def tracking(t, V, V_d, h, h_d, alpha, gamma, velocity_from=VELOCITY_FROM, altit
             "max_gamma_deg": math.degrees(float(np.abs(gamma).max()))}
 
 
-def commands(t, beta_c, delta_e, limited):
+def commands(t, beta_c, delta_e, limited, chatter_from=CHATTER_FROM):
     """What the commands did, sampled at the communication points ``t`` [s].
 
     largest |delta_e| [deg] and its largest rate |delta_e(k+1) - delta_e(k)| / h [deg/s]
     over the run; the throttle command's range [-]; the time the controller's command
     was held by an actuator limit [s]; and the chatter: the largest step-to-step
-    change of delta_e [deg] from 20 s on.
+    change of delta_e [deg] from ``chatter_from`` (20 s) on.
     """
     elevator = np.degrees(delta_e)
     steps = np.diff(t)
     change = np.abs(np.diff(elevator))
-    late = t[1:] >= CHATTER_FROM
+    late = t[1:] >= chatter_from
     return {"max_elevator_deg": float(np.abs(elevator).max()),
             "max_elevator_rate_deg_s": float((change / steps).max()),
             "throttle_min": float(beta_c.min()), "throttle_max": float(beta_c.max()),
@@ -98,6 +98,16 @@ def time_on_limits(t, beta_c, delta_e, actuators=PLANT_ACTUATORS, after=RATE_LIM
             "elevator_deflection_limited_pct": share(on_deflection), "throttle_limited_pct": share(on_range)}
 
 
+def throttle_holds(t, beta_c, actuators=PLANT_ACTUATORS):
+    """[(begin, end)] [s] of each stretch the throttle command, sampled at ``t`` and held over each step, sat
+    at its minimum or maximum: from the first point on the limit to the point the command left it (the run's
+    end for a hold it never left)."""
+    throttle = np.asarray(beta_c)
+    on = (throttle <= actuators.throttle_min) | (throttle >= actuators.throttle_max)
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], on.astype(np.int8), [0]))))
+    return [(float(t[b]), float(t[min(e, len(t) - 1)])) for b, e in zip(edges[::2], edges[1::2])]
+
+
 def meets_spec(figures):
     return figures["velocity_error"] < TOLERANCE and figures["altitude_error"] < TOLERANCE
 
@@ -114,13 +124,14 @@ def of_direct(result):
             **commands(r["time"], r["beta_c"], r["delta_e"], r["limited"])}
 
 
-def of_cosimulation(column, velocity_from=VELOCITY_FROM, altitude_from=ALTITUDE_FROM):
+def of_cosimulation(column, velocity_from=VELOCITY_FROM, altitude_from=ALTITUDE_FROM, chatter_from=CHATTER_FROM):
     """Tracking and command figures of the HypersonicLoop system's results ({name: array}), the tracking
-    errors over t >= ``velocity_from`` and t >= ``altitude_from`` [s]."""
+    errors over t >= ``velocity_from`` and t >= ``altitude_from`` [s], the chatter from ``chatter_from``."""
     c = column
     return {**tracking(c["time"], c["plant.V"], c["reference.V_d"], c["plant.h"], c["reference.h_d"],
                        c["plant.alpha"], c["plant.gamma"], velocity_from, altitude_from),
-            **commands(c["time"], c["controller.beta_c"], c["controller.delta_e"], c["controller.limited"])}
+            **commands(c["time"], c["controller.beta_c"], c["controller.delta_e"], c["controller.limited"],
+                       chatter_from)}
 
 
 #: the plant states in the order the plant's equations take them
