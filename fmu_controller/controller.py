@@ -122,6 +122,7 @@ class AdaptiveSlidingController:
         #: with output_filter (and more than y_i measured: measurement 0 or 2): per output, the complementary
         #: filters' y^ of its orders 0 ... max(1, r - 1) - 1; None before a step
         self._filtering = any(p.output_filter) and p.measurement != 1
+        self._leading = any(p.output_lead)  #: the measured orders taken with a lead (output_lead)
         self.filtered = None
         #: (dt, (dt^0/0!, dt^1/1!, ...) up to the largest r - 1): the filters' Taylor coefficients, derived from the
         #: step and kept while it stays the same
@@ -184,6 +185,9 @@ class AdaptiveSlidingController:
             for i, n in enumerate(self._measured):
                 _check_finite(f"y{i + 1}", outputs[i][:n])
             outputs = self.measured_derivatives(outputs)
+        if self._leading:  # y^(k) + tau y^(k+1), each measured order led by the measured order above it
+            outputs = [tuple(float(y[k]) + tau * float(y[k + 1]) if k + 1 < n else float(y[k]) for k in range(len(y)))
+                       if tau else y for y, tau, n in zip(outputs, self.params.output_lead, self._measured)]
         composed = outputs
         if self._filtering and self.filtered is not None:  # y_i, ..., y_i^(n-1) -> their y^, y^(r-1) as supplied
             for i, y_hat in enumerate(self.filtered):

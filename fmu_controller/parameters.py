@@ -78,6 +78,11 @@ class ControllerParameters:
     #: with its supplied derivatives [1/s]: y^(k+1) = y^(k) + sum_j h^j/j! y^(j)(k) + kappa_i h (y(k) - y^(k)), the law
     #: taking y^ for y_i (docs/derivation.md section 12); 0 (or ()): y_i as measured, the paper's law
     output_filter: tuple = ()
+    #: per output, the lead tau_i the measured orders are taken with [s]: y_i^(k) + tau_i y_i^(k+1) where
+    #: y_i^(k+1) is measured too (k + 1 < the measured orders), before the filters, to take back a sensor's
+    #: first-order lag (its lag plus half its sample period; docs/derivation.md section 12); 0 (or ()): as
+    #: measured, the paper's law
+    output_lead: tuple = ()
     #: per output, the rate a_i of the blend p_i, (d/dt + a_i)^(r_i) p_i = 0 through the first step's errors: the
     #: surfaces start at zero (docs/derivation.md section 15) [1/s]; 0 (or ()): the paper's surfaces
     blend_rate: tuple = ()
@@ -179,6 +184,8 @@ class ControllerParameters:
                                             f"{MAX_DIFFERENTIATOR_ORDER}")
         if self.output_filter and (len(self.output_filter) != m or not all(k >= 0 for k in self.output_filter)):
             raise InvalidParameterError(f"output_filter = {self.output_filter!r} must hold {m} values >= 0 [1/s]")
+        if self.output_lead and (len(self.output_lead) != m or not all(t >= 0 for t in self.output_lead)):
+            raise InvalidParameterError(f"output_lead = {self.output_lead!r} must hold {m} values >= 0 [s]")
         if self.blend_rate and (len(self.blend_rate) != m or not all(a >= 0 for a in self.blend_rate)):
             raise InvalidParameterError(f"blend_rate = {self.blend_rate!r} must hold {m} values >= 0 [1/s]")
         if self.protection_gain and not (self.protection_gain > 0 and self.protection_limit > 0 and

@@ -163,6 +163,11 @@ def controller_table(description):
                                                f"{o.name} and its supplied derivatives below the highest, each "
                                                f"carried by the next ones (measurement = 0 or 2; 0: as measured, "
                                                f"the paper's law)"),
+                          "sensor_lead": ("s", f"Lead tau the measured {o.name} and its derivatives are taken "
+                                          f"with, y^(k) + tau y^(k+1) where y^(k+1) is measured too, before "
+                                          f"the filters: "
+                                          f"a sensor's lag plus half its sample period (0: as measured, the "
+                                          f"paper's law)"),
                           "blend_rate": ("1/s", f"Rate a of the blend p, (d/dt + a)^{o.relative_degree} p = 0 "
                                          f"through the first step's {o.name} errors: the {o.name} surface on e - p "
                                          f"starts at zero (0: the paper's surface)")}[key]

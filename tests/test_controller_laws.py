@@ -198,6 +198,7 @@ def test_gaussian_basis_is_the_seeds_form():
      "centre_reference = (1, 0, 3, 0) must hold 4 output numbers in 0..2 (0: no reference followed)"),
     (dict(output_filter=(0.3, -0.1)), "output_filter = (0.3, -0.1) must hold 2 values >= 0 [1/s]"),
     (dict(output_filter=(0.3,)), "output_filter = (0.3,) must hold 2 values >= 0 [1/s]"),
+    (dict(output_lead=(0.01, -0.01)), "output_lead = (0.01, -0.01) must hold 2 values >= 0 [s]"),
     (dict(centre_reference=(1, 2)), "centre_reference = (1, 2) must hold 4 output numbers in 0..2 (0: no reference "
                                     "followed)"),
 ])
@@ -366,6 +367,49 @@ def test_the_complementary_filter_passes_an_exact_signal_without_lag_and_its_noi
     for _ in range(1000):
         core.filtered = core._filter_step(((15060.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)), step)
     assert core.filtered[1][0] == pytest.approx((1 - kappa * step) ** 1000, rel=1e-12)
+
+
+def _led_errors(lead, phase, measurement=0):
+    """The core's tracking errors (references at 0: the orders it takes) of V and h sines seen through a
+    first-order lag of 20 ms in every order, the lead ``lead`` [s] on both, the filters off; the measured
+    orders as the core takes them (``measurement``: 0 all, 2 all but the highest); and the truth."""
+    tau, w = 0.02, 0.1 * math.pi  # [s], [rad/s]
+    lagged = 1.0 / math.sqrt(1.0 + (w * tau) ** 2), math.atan(w * tau)  # the lag's gain and phase at w
+
+    def orders(amplitude, r, gain=1.0, delay=0.0):  # A w^k sin(w t - delay + k pi/2), k < r
+        return tuple(gain * amplitude * w**k * math.sin(phase - delay + k * math.pi / 2) for k in range(r))
+
+    core = AdaptiveSlidingController(replace(winged_cone().parameters(), output_filter=(0.0, 0.0),
+                                             output_lead=(lead, lead), measurement=measurement))
+    for d in core.differentiators:  # estimates of 7 units/s above the highest measured order, as after a sample
+        d.z = (0.0, 7.0, *(0.0,) * (d.order - 1))
+    measured = (orders(50.0, 3, *lagged), orders(100.0, 4, *lagged))
+    terms = core.evaluate(measured, ((0.0,) * 4, (0.0,) * 5), (15060.0, 0.0, 110000.0, 0.03, 0.0, 0.18, 0.0)).terms
+    return terms.errors, (orders(50.0, 3), orders(100.0, 4)), measured
+
+
+@pytest.mark.parametrize("phase", [0.0, 1.0, 2.5])
+def test_the_lead_takes_back_a_first_order_lag_in_every_order_below_the_highest(phase):
+    """A first-order lag tau y_m' + y_m = y in every order gives back y^(k) = y_m^(k) + tau y_m^(k+1) exactly
+    (docs/derivation.md, section 12): with the lead tau the orders below the highest are the truth; the highest
+    is taken as it comes (nothing above it leads it). Without the lead they are off by about w tau of the
+    signal."""
+    led, truth, _ = _led_errors(0.02, phase)
+    for taken, true in zip(led, truth):
+        assert taken[:-1] == pytest.approx(true[:-1], rel=1e-12, abs=1e-9)
+    plain, _, _ = _led_errors(0.0, phase)
+    assert max(abs(a - b) for y, t in zip(plain, truth) for a, b in zip(y[:-1], t[:-1])) > 1e-3
+
+
+def test_with_the_highest_estimated_the_highest_measured_order_is_taken_as_measured():
+    """measurement = 2: the differentiators' estimates lead nothing, so the order they differentiate (V', h'')
+    stays as measured (led by its own estimate it would feed the differentiator its output) and the orders
+    below it are led by the measured ones above them."""
+    led, truth, measured = _led_errors(0.02, 1.0, measurement=2)
+    for taken, true, raw in zip(led, truth, measured):
+        n = len(true) - 1  # the measured orders
+        assert taken[:n - 1] == pytest.approx(true[:n - 1], rel=1e-12, abs=1e-9)
+        assert taken[n - 1] == raw[n - 1]
 
 
 @pytest.mark.parametrize("r, a", [(1, 0.7), (3, 0.7), (4, 0.7), (4, 2.5), (5, 0.1)])

@@ -408,6 +408,9 @@ CASES = {
     "measurement": lambda: _winged_cone_case(OUTPUT_FEEDBACK, 10.0),
     # V'' and h''' estimated from V' and h'' (measurement = 2), the complementary filters on the orders below
     "navigation": lambda: _winged_cone_case(NAVIGATION_MEASUREMENT, 10.0),
+    # a sensor's lag taken back: the measured orders led, with the filters and with the highest estimated
+    "led": lambda: _winged_cone_case({"output_lead": (0.01, 0.025)}, 10.0),
+    "led_navigation": lambda: _winged_cone_case({**NAVIGATION_MEASUREMENT, "output_lead": (0.01, 0.025)}, 10.0),
     # the host's 1 ms twice max_step: the boundary layer widened to 2 Phi from the first command on
     "beyond_max_step": lambda: _winged_cone_case({"max_step": 5e-4}, 10.0),
     # the protection with its lead at work: the paper's maneuver passes 2 deg of alpha from 0.3 s on
@@ -559,6 +562,7 @@ def test_the_header_carries_the_pythonfmu_controllers_interface(libraries):
     dict(bandwidths=(2.5, math.nan)), dict(b=120.0), dict(f_nodes=(1, 1, 1, 1, 1, 0, 1)), dict(first_step=-1e-3),
     dict(hysteresis_initial=0), dict(measurement=3), dict(centre_at_start=(1, 0, 1, 0, 0, 0, 2)),
     dict(centre_reference=(1, 0, 3, 0, 0, 0, 0)), dict(output_filter=(0.3, -0.1)), dict(output_filter=(0.3, math.inf)),
+    dict(output_lead=(0.01, -0.01)),
     dict(blend_rate=(0.7, -0.7)), dict(protection_limit=0.0), dict(protection_gain=-1.0), dict(protection_lead=-0.1),
     dict(command_min=(0.0, 0.5)), dict(command_rate=(0.0, -1.0)), dict(measurement=1, lipschitz=(2000.0, 0.0)),
     dict(network_scale=(100.0, 0.5, 300.0, 0.17, 0.1, 0.5, -1.0)), dict(delta_mu=1e-05, b=5e-05)])

@@ -126,6 +126,8 @@ def _controller_expected():
         expected[f"L_{n}"] = per_time(f[n], winged_cone().design["differentiator_extra_order"])
         # y^(k+1) = y^(k) + ... + kappa h (y - y^) (section 12), p of (d/dt + a)^r p = 0 (section 15): per second
         expected[f"filter_crossover_{n}"] = expected[f"blend_rate_{n}"] = per_time(ONE)
+        # y^(k) + tau y^(k+1) (section 12): tau y^(k+1) in y^(k)'s unit, a time
+        expected[f"sensor_lead_{n}"] = TIME
     # S_h + gain dz(alpha) (section 16): the limit in alpha's unit, the gain in S_h's per alpha's
     expected.update(protection_limit=ANGLE, protection_gain=times(S["h"], power(ANGLE, -1)), protection_lead=TIME)
     expected["measurement"] = ONE

@@ -140,6 +140,8 @@ struct ctrl_core {
     int *n_measured;     /* per output, how many of its orders are measured (measured_orders, fixed at creation) */
     int filtering;       /* a crossover kappa_i > 0 and more than y measured (measurement = 0 or 2) */
     double *kappa;       /* per output, the complementary filter's crossover [1/s]; 0: none */
+    double *lead;        /* per output, the lead tau of its measured orders [s]; 0: none */
+    int leading;         /* a lead tau_i > 0 */
     int blending;        /* a blend rate a_i > 0 */
     double *blend_rate;  /* per output, a_i [1/s] */
     int protected_input, protected_output;      /* from 1; protected_input 0: no protection */
@@ -338,7 +340,8 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
         {"command_rate", p->command_rate, p->outputs},
         {"command_transform", p->command_transform, p->outputs * p->outputs}, {"first_step", &p->first_step, 0},
         {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"lipschitz", p->lipschitz, p->outputs},
-        {"output_filter", p->output_filter, p->outputs}, {"blend_rate", p->blend_rate, p->outputs},
+        {"output_filter", p->output_filter, p->outputs}, {"output_lead", p->output_lead, p->outputs},
+        {"blend_rate", p->blend_rate, p->outputs},
         {"protection_limit", &p->protection_limit, 0}, {"protection_gain", &p->protection_gain, 0},
         {"protection_lead", &p->protection_lead, 0}};
     writer w;
@@ -488,6 +491,12 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
             put_reals(&w, p->output_filter, m);
             REFUSE(" must hold %d values >= 0 [1/s]", m);
         }
+    for (k = 0; p->output_lead && k < m; k++)
+        if (!(p->output_lead[k] >= 0)) {
+            put(&w, "output_lead = ");
+            put_reals(&w, p->output_lead, m);
+            REFUSE(" must hold %d values >= 0 [s]", m);
+        }
     for (k = 0; p->blend_rate && k < m; k++)
         if (!(p->blend_rate[k] >= 0)) {
             put(&w, "blend_rate = ");
@@ -562,7 +571,7 @@ static void copy_reals(double *to, const double *from, int n, double otherwise) 
 void ctrl_free(ctrl_core *c) {
     if (!c) return;
     free(c->r); free(c->f_nodes); free(c->mu_nodes); free(c->centre_at_start); free(c->centre_reference);
-    free(c->lambda); free(c->k_f); free(c->k_I); free(c->lipschitz); free(c->kappa); free(c->filtered); free(c->blend_rate); free(c->blend); free(c->blended); free(c->blend_now);
+    free(c->lambda); free(c->k_f); free(c->k_I); free(c->lipschitz); free(c->kappa); free(c->lead); free(c->filtered); free(c->blend_rate); free(c->blend); free(c->blended); free(c->blend_now);
     free(c->raw); free(c->cmin); free(c->cmax);
     free(c->crate); free(c->transform); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
     free(c->measured_at); free(c->reference_at); free(c->n_measured); free(c->f.centres); free(c->mu.centres);
@@ -659,6 +668,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->k_I = reals((size_t)m);
     c->lipschitz = reals((size_t)m);
     c->kappa = reals((size_t)m);
+    c->lead = reals((size_t)m);
     c->blend_rate = reals((size_t)m);
     c->filtered = reals((size_t)sum_w);
     c->cmin = reals((size_t)m);
@@ -668,7 +678,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->nominal_centre = reals((size_t)dim);
     c->scale = reals((size_t)dim);
     c->weights = reals((size_t)sum_w);
-    if (!c->lambda || !c->k_f || !c->k_I || !c->lipschitz || !c->kappa || !c->blend_rate || !c->filtered || !c->cmin || !c->cmax
+    if (!c->lambda || !c->k_f || !c->k_I || !c->lipschitz || !c->kappa || !c->lead || !c->blend_rate || !c->filtered || !c->cmin || !c->cmax
         || !c->crate || !c->transform
         || !c->nominal_centre || !c->scale || !c->weights)
         goto out_of_memory;
@@ -677,6 +687,8 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     copy_reals(c->k_I, p->k_I, m, 0.0);
     copy_reals(c->lipschitz, p->lipschitz, m, 0.0);
     copy_reals(c->kappa, p->output_filter, m, 0.0);
+    copy_reals(c->lead, p->output_lead, m, 0.0);
+    for (k = 0; k < m; k++) c->leading |= c->lead[k] > 0.0;
     copy_reals(c->blend_rate, p->blend_rate, m, 0.0);
     for (k = 0; k < m; k++) c->blending |= c->blend_rate[k] > 0.0;
     c->protected_input = p->protection_gain != 0.0 ? p->protected_input : 0;
@@ -871,6 +883,17 @@ int ctrl_input_terms(ctrl_core *c, const double *measured, const double *referen
             int n = c->n_measured[i];
             for (k = 0; k < n; k++) y[k] = measured[c->measured_at[i] + k];
             for (k = n; k < c->r[i]; k++) y[k] = d->order > 0 && d->started ? d->z[k - n + 1] : 0.0;
+        }
+        outputs = c->measured;
+    }
+    if (c->leading) {
+        /* y^(k) + tau y^(k+1), each measured order led by the measured order above it (in place, upwards:
+         * y^(k+1) is still as taken in); the differentiators' estimates lead nothing, and the highest measured
+         * order, which they differentiate, is taken as measured */
+        if (outputs != c->measured) memcpy(c->measured, outputs, sizeof(double) * (size_t)c->sum_r);
+        for (i = 0; i < m; i++) {
+            double *y = c->measured + c->measured_at[i];
+            for (k = 0; c->lead[i] > 0.0 && k + 1 < c->n_measured[i]; k++) y[k] = y[k] + c->lead[i] * y[k + 1];
         }
         outputs = c->measured;
     }

@@ -22,7 +22,7 @@
 
 /* The design constants (the Python's ControllerParameters, same names). Arrays are read at ctrl_new only
  * (the core copies them); NULL for an optional array: k_I (none: the paper's law), lipschitz (only needed
- * with measurement = 1), output_filter and blend_rate (none), centre_at_start and centre_reference (all 0), command_min and command_max (no range), command_rate (no
+ * with measurement = 1), output_filter, output_lead and blend_rate (none), centre_at_start and centre_reference (all 0), command_min and command_max (no range), command_rate (no
  * rate limit), command_transform (none: the command is the law's w). */
 typedef struct {
     int outputs;                      /* m */
@@ -51,6 +51,7 @@ typedef struct {
     const double *lipschitz;          /* m, or NULL */
     int differentiator_extra_order;   /* 0 or 1 */
     const double *output_filter;      /* m, or NULL: the complementary filters' crossovers kappa_i [1/s] */
+    const double *output_lead;        /* m, or NULL: the leads tau_i of the measured orders [s], 0: none */
     const double *blend_rate;         /* m, or NULL: the blends' rates a_i [1/s], 0: none */
     int protected_input;              /* the protected network input, from 1; 0: none */
     int protected_output;             /* the output whose surface carries the protection, from 1 */
