@@ -194,8 +194,12 @@ def cases():
                       _items({**sensor_overrides(NAVIGATION_GRADE), **estimating})))
     for period, lag in SENSOR_TIMING:
         timed = replace(NAVIGATION_GRADE, sample_period=(period,) * len(CHANNELS), lag=(lag,) * len(CHANNELS))
-        table.append(Case("sensors", f"the paper's, navigation grade sampled every {period * 1e3:g} ms, lag "
-                                     f"{lag * 1e3:g} ms", _items(sensor_overrides(timed))))
+        name = f"the paper's, navigation grade sampled every {period * 1e3:g} ms, lag {lag * 1e3:g} ms"
+        table.append(Case("sensors", name, _items(sensor_overrides(timed))))
+        lead = lag + period / 2  # the lag and the hold's mean age, taken back (docs/derivation.md, section 12)
+        table.append(Case("sensors", f"{name}, led {lead * 1e3:g} ms",
+                          _items({**sensor_overrides(timed), "controller.sensor_lead_V": lead,
+                                  "controller.sensor_lead_h": lead})))
     table.append(Case("fault", f"the paper's, elevator effectiveness x {FAULT_FACTOR:g} from {FAULT_TIME:g} s",
                       _items({"plant.elevator_fault_time": FAULT_TIME, "plant.elevator_fault_factor": FAULT_FACTOR}),
                       (FAULT_TIME + FAULT_JUDGED_AFTER,) * 2))
