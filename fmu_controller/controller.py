@@ -25,7 +25,7 @@ from .control_law import compensated_gain, control, control_effort, known_model_
 from .differentiator import Differentiator
 from .errors import InvalidInputError
 from .network import GaussianBasis
-from .parameters import ControllerParameters, measured_orders, orders_below_highest
+from .parameters import INNOVATION_TIME, ControllerParameters, measured_orders, orders_below_highest
 from .reductions import dot, fsum, matvec, norm, quadratic_form
 from .surfaces import (
     blend_coefficients,
@@ -104,7 +104,6 @@ class AdaptiveSlidingController:
         self._integrating = any(p.k_I)
         self.previous_command = None  #: the last command (or the actuators' positions at the start), or None
         self.last_step = p.first_step  #: the communication step the rate limits assume [s]
-        self._fit_boundary_layer()
         self._channels = tuple(zip(range(p.outputs), p.relative_degrees, p.bandwidths))
         T, m = p.command_transform, p.outputs
         #: the command transform's rows (u = T w), or () for none: the law's w is then the command itself
@@ -119,6 +118,10 @@ class AdaptiveSlidingController:
         self.differentiators = tuple(Differentiator(r - n + extra, L) if r - n + extra > 0 else None
                                      for r, n, L in zip(p.relative_degrees, self._measured, p.lipschitz)) \
             if p.measurement else ()
+        #: per output, the mean innovation |y - z_0| of its differentiator (0 without one, or before a sample)
+        self.innovation = (0.0,) * p.outputs
+        self._widening = bool(p.layer_gain and self.differentiators)
+        self._fit_boundary_layer()
         #: with output_filter (and more than y_i measured: measurement 0 or 2): per output, the complementary
         #: filters' y^ of its orders 0 ... max(1, r - 1) - 1; None before a step
         self._filtering = any(p.output_filter) and p.measurement != 1
@@ -141,6 +144,10 @@ class AdaptiveSlidingController:
         (and the steady errors with it) instead of letting the commands chatter."""
         p = self.params
         self.Phi = p.Phi * max(1.0, self.last_step / p.max_step)  #: the boundary layer and dead zone in use
+        if self._widening:  # no narrower than G / omega_i, omega_i = (L_i / e_i)^(1/(n_i+1)) (section 12)
+            for d, e in zip(self.differentiators, self.innovation):
+                if d is not None:
+                    self.Phi = max(self.Phi, p.layer_gain * (e / d.lipschitz) ** (1.0 / (d.order + 1)))
 
     def _centre(self, centre):
         p = self.params
@@ -361,6 +368,11 @@ class AdaptiveSlidingController:
         self.previous_excess = signals.terms.excess
         self.previous_protected = signals.terms.protected
         self.previous_command = signals.u
+        if self._widening:  # the innovation of the sample of t_k against the estimate carried to t_k
+            decay = math.exp(-dt / INNOVATION_TIME)
+            self.innovation = tuple(
+                e if d is None or d.z is None else decay * e + (1.0 - decay) * abs(y[n - 1] - d.z[0])
+                for d, n, y, e in zip(self.differentiators, self._measured, signals.terms.samples, self.innovation))
         for d, n, y in zip(self.differentiators, self._measured, signals.terms.samples):  # the samples of t_k
             if d is not None:
                 d.step(y[n - 1], dt)
@@ -431,6 +443,7 @@ class AdaptiveSlidingController:
                 "previous_command": None if self.previous_command is None else list(self.previous_command),
                 "last_step": self.last_step, "integral": list(self.integral),
                 "differentiators": [None if d is None or d.z is None else list(d.z) for d in self.differentiators],
+                "innovation": list(self.innovation),
                 "filtered": None if self.filtered is None else [list(y) for y in self.filtered],
                 "elapsed": self.elapsed,
                 "blend": None if self.blend is None else [list(c) for c in self.blend],
@@ -443,11 +456,12 @@ class AdaptiveSlidingController:
         previous = state["previous_command"]
         self.previous_command = None if previous is None else tuple(previous)
         self.last_step = state["last_step"]
-        self._fit_boundary_layer()
         self.integral = tuple(float(i) for i in state["integral"])
         for d, z in zip(self.differentiators, state["differentiators"]):
             if d is not None:
                 d.z = None if z is None else tuple(float(x) for x in z)
+        self.innovation = tuple(float(e) for e in state["innovation"])
+        self._fit_boundary_layer()
         filtered = state["filtered"]
         self.filtered = None if filtered is None else tuple(tuple(float(y) for y in f) for f in filtered)
         self.elapsed = float(state["elapsed"])

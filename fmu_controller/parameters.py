@@ -21,7 +21,10 @@ MAX_TRANSFORM_CONDITION = 1e8
 
 # which fields must be > 0 and which may be 0 (a modification switched off)
 _POSITIVE = ("k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width")
-_NON_NEGATIVE = ("sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu", "protection_lead")
+_NON_NEGATIVE = ("sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu", "protection_lead", "layer_gain")
+#: the time constant of each differentiator's mean innovation |y - z_0| (layer_gain) [s]: far slower than the
+#: differentiators' step-to-step chatter, faster than the seconds a divergence takes to build
+INNOVATION_TIME = 1.0
 
 
 @dataclass(frozen=True)
@@ -74,6 +77,11 @@ class ControllerParameters:
     #: the differentiators' order: r_i - 1 + this (0: Levant's minimal order; 1: one higher, filtering the top
     #: estimate's chatter; docs/derivation.md section 12). Fixed when the FMU is exported (it sets L's unit).
     differentiator_extra_order: int = 0
+    #: measurement >= 1: the boundary layer's gain-bandwidth G [units of Phi per s]: Phi is kept at least
+    #: G / omega_i, omega_i = (L_i / e_i)^(1/(n_i + 1)) the bandwidth of output i's differentiator (of order n_i)
+    #: at its mean innovation e_i = mean |y - z_0| (time constant INNOVATION_TIME), so that the inner loop's gain,
+    #: about G / Phi, stays below the estimates' bandwidth (docs/derivation.md section 12); 0: Phi as designed
+    layer_gain: float = 0.0
     #: per output, used with measurement = 0: the crossover kappa_i of a complementary filter on the measured y_i
     #: with its supplied derivatives [1/s]: y^(k+1) = y^(k) + sum_j h^j/j! y^(j)(k) + kappa_i h (y(k) - y^(k)), the law
     #: taking y^ for y_i (docs/derivation.md section 12); 0 (or ()): y_i as measured, the paper's law

@@ -183,6 +183,9 @@ def controller_table(description):
         ("eps_mu", mu_unit, "Designer's bound on mu's approximation error (SAER = (delta_mu + eps_mu)/b < 1/2)"
          + mu_note),
         ("Phi", s_unit, "Boundary layer and dead zone of ||S|| (> 0)" + mixed),
+        ("layer_gain", per_second(s_unit, 1), "Gain-bandwidth G of the boundary layer with measurement >= 1: Phi "
+         "is kept at least G / omega_i, omega_i = (L_i / e_i)^(1/(n_i + 1)) the bandwidth of each differentiator at "
+         "its mean innovation e_i (0: Phi as designed)" + mixed),
         ("k_mu", k_mu_unit, "Adaptation gain of mu^a (> 0)" + k_mu_note),
         ("mu_initial", mu_unit, "Initial estimate of mu: the fixed offset of mu^a" + mu_note),
         ("f_width", "1", "Width sigma of the f networks' Gaussians, on the normalised input (> 0)"),

@@ -283,6 +283,35 @@ def test_advance_commits_the_hysteresis_sign():
 
 
 
+def test_with_the_layer_gain_phi_is_kept_at_least_g_over_each_differentiators_bandwidth():
+    """Phi >= G / omega_i, omega_i = (L_i / e_i)^(1/(n_i+1)) at the mean innovation e_i (docs/derivation.md,
+    section 12), and e_i the mean of |y - z_0| over INNOVATION_TIME: counted by hand for the winged cone's
+    orders 3 (V) and 4 (h) at L = 2,000, and a state carrying the innovation gives back the same layer."""
+    from hypersonic_cosim.fmu_controller.parameters import INNOVATION_TIME
+    p = replace(winged_cone().parameters(), measurement=1, Phi=30.0, layer_gain=25000.0)
+    core = AdaptiveSlidingController(p)
+    assert core.Phi == 30.0  # no innovation yet
+    core.innovation = (2000.0 * 1e-12, 2000.0 * 1e-10)  # omega = 1e3 and 1e2 1/s: G / omega = 25 and 250
+    core._fit_boundary_layer()
+    assert core.Phi == pytest.approx(250.0, rel=1e-12)
+    restored = AdaptiveSlidingController(p)
+    restored.set_state(core.get_state())
+    assert restored.Phi == core.Phi
+    core.innovation = (2000.0 * 1e-12, 0.0)
+    core._fit_boundary_layer()
+    assert core.Phi == 30.0  # G / omega_V = 25 < 30
+    # the mean innovation: a constant |y - z_0| = 1 ft from the first sample on, 1 - exp(-t / T) after t
+    trim = (15060.0, 0.0, 110000.0, 0.03, 0.0, 0.18, 0.0)
+    outputs, references = ((15060.0, 0.0, 0.0), (110000.0, 0.0, 0.0, 0.0)), ((15060.0, 0.0, 0.0, 0.0),
+                                                                          (110000.0, 0.0, 0.0, 0.0, 0.0))
+    core = AdaptiveSlidingController(p)
+    core.advance(core.evaluate(outputs, references, trim), 1e-3)  # the differentiators start at the first sample
+    for _ in range(500):
+        core.differentiators[1].z = (110001.0, *core.differentiators[1].z[1:])  # the estimate 1 ft above
+        core.advance(core.evaluate(outputs, references, trim), 1e-3)
+    assert core.innovation[1] == pytest.approx(1.0 - math.exp(-0.5 / INNOVATION_TIME), rel=1e-9)
+
+
 def test_the_boundary_layer_widens_with_a_step_beyond_max_step_and_narrows_back():
     """Phi in use is the design's up to max_step and Phi h / max_step beyond (docs/derivation.md, section 7):
     the step over the layer's width, which the boundary layer's recursion is stable by, stays the design's.

@@ -199,9 +199,9 @@ def _flat_state(core):
         known = previous is not None and previous[j] is not None
         flat += [float(known), previous[j] if known else 0.0]
     flat += [state["last_step"], *state["integral"]]
-    for d, z in zip(core.differentiators, state["differentiators"]):
+    for d, z, e in zip(core.differentiators, state["differentiators"], state["innovation"]):
         if d is not None:
-            flat += [float(z is not None), *(z if z is not None else [0.0] * (d.order + 1))]
+            flat += [float(z is not None), *(z if z is not None else [0.0] * (d.order + 1)), e]
     if core._filtering:
         filtered = state["filtered"]
         degrees = core.params.relative_degrees  # the C core's y^ at each output's measurements, 0 above n
@@ -406,6 +406,8 @@ CASES = {
     "paper": lambda: _winged_cone_case(None, 60.0),
     "papers_law": lambda: _winged_cone_case(PAPERS_LAW, 10.0),
     "measurement": lambda: _winged_cone_case(OUTPUT_FEEDBACK, 10.0),
+    # the boundary layer widened by the differentiators' innovations (layer_gain): G raised to act noise-free
+    "widened": lambda: _winged_cone_case({**OUTPUT_FEEDBACK, "layer_gain": 2e5}, 10.0),
     # V'' and h''' estimated from V' and h'' (measurement = 2), the complementary filters on the orders below
     "navigation": lambda: _winged_cone_case(NAVIGATION_MEASUREMENT, 10.0),
     # a sensor's lag taken back: the measured orders led, with the filters and with the highest estimated
@@ -562,7 +564,7 @@ def test_the_header_carries_the_pythonfmu_controllers_interface(libraries):
     dict(bandwidths=(2.5, math.nan)), dict(b=120.0), dict(f_nodes=(1, 1, 1, 1, 1, 0, 1)), dict(first_step=-1e-3),
     dict(hysteresis_initial=0), dict(measurement=3), dict(centre_at_start=(1, 0, 1, 0, 0, 0, 2)),
     dict(centre_reference=(1, 0, 3, 0, 0, 0, 0)), dict(output_filter=(0.3, -0.1)), dict(output_filter=(0.3, math.inf)),
-    dict(output_lead=(0.01, -0.01)),
+    dict(output_lead=(0.01, -0.01)), dict(layer_gain=-1.0), dict(layer_gain=math.inf),
     dict(blend_rate=(0.7, -0.7)), dict(protection_limit=0.0), dict(protection_gain=-1.0), dict(protection_lead=-0.1),
     dict(command_min=(0.0, 0.5)), dict(command_rate=(0.0, -1.0)), dict(measurement=1, lipschitz=(2000.0, 0.0)),
     dict(network_scale=(100.0, 0.5, 300.0, 0.17, 0.1, 0.5, -1.0)), dict(delta_mu=1e-05, b=5e-05)])

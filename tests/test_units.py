@@ -115,6 +115,8 @@ def _controller_expected():
                     # k_PD ||S|| adds to S_e^T f in the numerator of (4.5)
                     k_pd=times(f_unit, power(S_unit, -1)), sigma_v=ONE, sigma_f=ONE, sigma_mu=ONE,
                     delta_mu=mu, Delta=mu, b=mu, eps_mu=mu, mu_initial=mu, Phi=S_unit,
+                    # Phi >= G / omega, omega a bandwidth (section 12): G in Phi's unit per second
+                    layer_gain=per_time(S_unit),
                     k_mu=ONE, f_width=ONE, mu_width=ONE, hysteresis_initial=ONE,
                     # the actuators' limits in the commands' units, their rates per second
                     beta_c_min=ONE, beta_c_max=ONE, beta_c_rate_limit=per_time(ONE), delta_e_min=ANGLE,

@@ -149,7 +149,11 @@ struct ctrl_core {
     basis f, mu;
     /* state */
     double *centre, *theta_f, *theta_mu, *previous, *integral, last_step;
-    double Phi;          /* the boundary layer in use: design_Phi widened by last_step beyond max_step */
+    double Phi;          /* the boundary layer in use: design_Phi widened by last_step beyond max_step, and to
+                          * layer_gain / the differentiators' bandwidths */
+    double layer_gain;   /* G [units of Phi per s]; 0: no widening by the innovations */
+    int widening;        /* layer_gain > 0 and a differentiator */
+    double *innovation;  /* per output, its differentiator's mean innovation |y - z_0| (0 without one) */
     int *previous_known, has_previous, hysteresis;
     differentiator *diff;
     int filtered_started;  /* 0: no step yet (Python's filtered = None) */
@@ -324,10 +328,10 @@ static int measured_orders(int r, int measurement) {
 int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
     static const char *const positive[] = {"k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width"};
     static const char *const non_negative[] = {"sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu",
-                                               "protection_lead"};
+                                               "protection_lead", "layer_gain"};
     const double positive_values[] = {p->k_pd, p->b, p->Delta, p->Phi, p->k_mu, p->f_width, p->mu_width};
     const double non_negative_values[] = {p->sigma_v, p->sigma_f, p->sigma_mu, p->delta_mu, p->eps_mu,
-                                          p->protection_lead};
+                                          p->protection_lead, p->layer_gain};
     /* the fields of real values in the record's order, for the first check (a non-finite value) */
     const struct { const char *name; const double *values; int count; } reals[] = {
         {"bandwidths", p->bandwidths, p->outputs}, {"k_pd", &p->k_pd, 0}, {"sigma_v", &p->sigma_v, 0},
@@ -340,6 +344,7 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
         {"command_rate", p->command_rate, p->outputs},
         {"command_transform", p->command_transform, p->outputs * p->outputs}, {"first_step", &p->first_step, 0},
         {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"lipschitz", p->lipschitz, p->outputs},
+        {"layer_gain", &p->layer_gain, 0},
         {"output_filter", p->output_filter, p->outputs}, {"output_lead", p->output_lead, p->outputs},
         {"blend_rate", p->blend_rate, p->outputs},
         {"protection_limit", &p->protection_limit, 0}, {"protection_gain", &p->protection_gain, 0},
@@ -576,7 +581,7 @@ void ctrl_free(ctrl_core *c) {
     free(c->crate); free(c->transform); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
     free(c->measured_at); free(c->reference_at); free(c->n_measured); free(c->f.centres); free(c->mu.centres);
     free(c->centre); free(c->theta_f); free(c->theta_mu); free(c->previous); free(c->integral);
-    free(c->previous_known); free(c->diff);
+    free(c->previous_known); free(c->diff); free(c->innovation);
     free(c->errors); free(c->S); free(c->S_e); free(c->v); free(c->samples); free(c->g_f); free(c->g_mu);
     free(c->lS); free(c->lS_e); free(c->lv); free(c->z); free(c->d); free(c->measured);
     free(c->u); free(c->u_law); free(c->w); free(c->f_a); free(c->work); free(c->drift);
@@ -585,9 +590,20 @@ void ctrl_free(ctrl_core *c) {
 
 /* Phi in use (the Python core's _fit_boundary_layer): the design's Phi up to max_step, beyond it
  * Phi last_step / max_step, keeping the step over the layer's width the design verified (derivation, 14) */
+/* the time constant of the mean innovations [s] (parameters.INNOVATION_TIME) */
+#define CTRL_INNOVATION_TIME 1.0
+
 static void fit_boundary_layer(ctrl_core *c) {
     double widening = c->last_step / c->max_step;
+    int i;
     c->Phi = c->design_Phi * (widening > 1.0 ? widening : 1.0);
+    if (c->widening) /* no narrower than G / omega_i, omega_i = (L_i / e_i)^(1/(n_i+1)) (section 12) */
+        for (i = 0; i < c->m; i++)
+            if (c->diff[i].order > 0) {
+                double needed = c->layer_gain * pow(c->innovation[i] / c->diff[i].lipschitz,
+                                                    1.0 / (c->diff[i].order + 1));
+                if (needed > c->Phi) c->Phi = needed;
+            }
 }
 
 /* surfaces.surface_weights: C(r-1, k) lambda^k, k = 0..r-1 */
@@ -759,7 +775,8 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->f_a = reals((size_t)m);
     c->work = reals((size_t)work);
     c->drift = reals(2 * (size_t)m);
-    if (!c->centre || !c->theta_f || !c->theta_mu || !c->previous || !c->previous_known || !c->integral
+    c->innovation = reals((size_t)m);
+    if (!c->innovation || !c->centre || !c->theta_f || !c->theta_mu || !c->previous || !c->previous_known || !c->integral
         || !c->diff || !c->errors || !c->measured || !c->raw || !c->blend || !c->blended || !c->blend_now || !c->S || !c->S_e || !c->v || !c->samples || !c->lS
         || !c->lS_e || !c->lv || !c->g_f || !c->g_mu || !c->z || !c->d || !c->u || !c->u_law || !c->w || !c->f_a
         || !c->work || !c->drift)
@@ -768,12 +785,14 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->hysteresis = p->hysteresis_initial;
     c->has_previous = 0;
     c->last_step = p->first_step;
-    fit_boundary_layer(c);
     if (p->measurement)
         for (k = 0; k < m; k++) {
             c->diff[k].order = c->r[k] - c->n_measured[k] + p->differentiator_extra_order;
             c->diff[k].lipschitz = c->lipschitz[k];
+            c->widening |= p->layer_gain != 0.0 && c->diff[k].order > 0;
         }
+    c->layer_gain = p->layer_gain;
+    fit_boundary_layer(c);
     if (size) message[0] = '\0';
     return c;
 out_of_memory:
@@ -1166,6 +1185,12 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
     memcpy(c->previous, c->u, sizeof(double) * (size_t)m);
     for (j = 0; j < m; j++) c->previous_known[j] = 1;
     c->has_previous = 1;
+    if (c->widening) { /* the innovation of the sample of t_k against the estimate carried to t_k */
+        double decay = exp(-dt / CTRL_INNOVATION_TIME);
+        for (i = 0; i < m; i++)
+            if (c->diff[i].order > 0 && c->diff[i].started)
+                c->innovation[i] = decay * c->innovation[i] + (1.0 - decay) * fabs(c->samples[i] - c->diff[i].z[0]);
+    }
     for (i = 0; i < m; i++)
         if (c->measurement && c->diff[i].order > 0) differentiator_step(&c->diff[i], c->samples[i], dt);
     if (c->filtering) filter_step(c, dt);
@@ -1199,7 +1224,7 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
 
 /* -- state ---------------------------------------------------------------------------------------------- */
 /* layout: theta_f (m N_f), theta_mu (N_mu), sgn_h, centre (dim), previous: set, then per command (known,
- * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n; when filtering:
+ * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n, mean innovation; when filtering:
  * started, y^ (sum r, per output at its measurements); when blending: elapsed, started, the coefficients
  * (sum r); when protecting: the previous excess's flag and value, the previous protected input */
 size_t ctrl_state_size(const ctrl_core *c) {
@@ -1207,7 +1232,7 @@ size_t ctrl_state_size(const ctrl_core *c) {
                   + 2 * (size_t)c->m + 1 + (size_t)c->m;
     int i;
     for (i = 0; i < c->m; i++)
-        if (c->measurement && c->diff[i].order > 0) size += 1 + (size_t)c->diff[i].order + 1;
+        if (c->measurement && c->diff[i].order > 0) size += 1 + (size_t)c->diff[i].order + 1 + 1;
     if (c->filtering) size += 1 + (size_t)c->sum_r;
     if (c->blending) size += 2 + (size_t)c->sum_r;
     if (c->protected_input) size += 3;
@@ -1234,6 +1259,7 @@ void ctrl_get_state(const ctrl_core *c, double *state) {
         if (c->measurement && c->diff[i].order > 0) {
             state[at++] = (double)c->diff[i].started;
             for (k = 0; k <= c->diff[i].order; k++) state[at++] = c->diff[i].z[k];
+            state[at++] = c->innovation[i];
         }
     if (c->filtering) {
         state[at++] = (double)c->filtered_started;
@@ -1276,7 +1302,7 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
                 snprintf(c->message, sizeof c->message, "state: differentiator flag %g must be 0 or 1", state[at]);
                 return 1;
             }
-            at += 1 + (size_t)c->diff[i].order + 1;
+            at += 1 + (size_t)c->diff[i].order + 1 + 1;
         }
     if (c->filtering && !is_flag(state[at])) {
         snprintf(c->message, sizeof c->message, "state: filter flag %g must be 0 or 1", state[at]);
@@ -1305,13 +1331,14 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
         c->previous[j] = state[at++];
     }
     c->last_step = state[at++];
-    fit_boundary_layer(c);
     for (j = 0; j < c->m; j++) c->integral[j] = state[at++];
     for (i = 0; i < c->m; i++)
         if (c->measurement && c->diff[i].order > 0) {
             c->diff[i].started = state[at++] != 0.0;
             for (j = 0; j <= c->diff[i].order; j++) c->diff[i].z[j] = state[at++];
+            c->innovation[i] = state[at++];
         }
+    fit_boundary_layer(c);
     if (c->filtering) {
         c->filtered_started = state[at++] != 0.0;
         for (j = 0; j < c->sum_r; j++) c->filtered[j] = state[at++];

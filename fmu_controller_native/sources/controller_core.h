@@ -50,6 +50,8 @@ typedef struct {
     int measurement;                  /* 0: derivatives supplied; 1: estimated; 2: the highest estimated */
     const double *lipschitz;          /* m, or NULL */
     int differentiator_extra_order;   /* 0 or 1 */
+    double layer_gain;                /* measurement >= 1: Phi >= G / omega_i, the differentiators' bandwidths at
+                                       * their mean innovations [units of Phi per s]; 0: Phi as designed */
     const double *output_filter;      /* m, or NULL: the complementary filters' crossovers kappa_i [1/s] */
     const double *output_lead;        /* m, or NULL: the leads tau_i of the measured orders [s], 0: none */
     const double *blend_rate;         /* m, or NULL: the blends' rates a_i [1/s], 0: none */

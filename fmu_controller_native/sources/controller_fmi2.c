@@ -39,12 +39,12 @@
 #define CTRL_MU_CAPACITY CTRL_MU_SIZE
 #endif
 /* ctrl_get_state's layout (controller_core.c): weights, sgn_h, centre, previous command (set flag, then per
- * command known and value), last step, integral, per output with a differentiator its flag and z_0..z_n,
- * n <= r_i - 1 + extra order <= r_i, with the complementary filters their flag and y^ (sum r_i; measurement 2
+ * command known and value), last step, integral, per output with a differentiator its flag, z_0..z_n,
+ * n <= r_i - 1 + extra order <= r_i, and its mean innovation, with the complementary filters their flag and y^ (sum r_i; measurement 2
  * has both), with the blends the clock, a flag and the coefficients (sum r_i), with the protection a flag, the
  * last excess and the last protected input */
 #define CTRL_STATE_CAPACITY (CTRL_OUTPUTS * CTRL_F_CAPACITY + CTRL_MU_CAPACITY + 1 + CTRL_NETWORK_INPUTS + 1 \
-                             + 2 * CTRL_OUTPUTS + 1 + CTRL_OUTPUTS + CTRL_MEASURED_SIZE + 2 * CTRL_OUTPUTS \
+                             + 2 * CTRL_OUTPUTS + 1 + CTRL_OUTPUTS + CTRL_MEASURED_SIZE + 3 * CTRL_OUTPUTS \
                              + 1 + CTRL_MEASURED_SIZE + 2 + CTRL_MEASURED_SIZE + 3)
 
 /* plain data (no pointers): an FMU state is a copy of it */
