@@ -10,7 +10,7 @@ import pytest
 
 from fmi_support import CONTROLLER_INPUTS, Slave, controller_fmu_inputs
 from hypersonic_cosim.closed_loop.direct import controller_inputs, start
-from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, of_direct
+from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, of_direct, time_on_limits
 from hypersonic_cosim.closed_loop.report import (
     NAVIGATION_MEASUREMENT,
     OUTPUT_FEEDBACK,
@@ -25,7 +25,10 @@ from hypersonic_cosim.master import simulate_ssp
 PIN = 0.05
 #: name: (velocity error [ft/s], altitude error [ft], chatter [deg], time limited [s])
 MEASURED = {
-    "output_feedback": (0.07195, 0.0229, 0.03903, 0.004),
+    "output_feedback": (0.02744, 0.008404, 0.02916, 0.004),
+    # the boundary layer kept below the differentiators' bandwidth: white noise on h, 1 ms samples
+    "output_feedback_1e-8_ft": (0.09226, 0.02802, 0.03494, 0.003),
+    "output_feedback_1e-5_ft": (0.5354, 0.2225, 0.02430, 0.011),
     "output_feedback_paper_law": (0.966, 0.1257, 0.04293, 0.196),
     "noisy": (0.03389, 0.01256, 0.001284, 0.004),
     # the report's row (make demo): noise and bias on V, h, h_dot, V_dot, h_ddot (fmu_plant.sensors)
@@ -46,17 +49,31 @@ def test_figures_are_pinned(direct_runs, name):
 
 
 def test_output_feedback_meets_the_spec_without_chatter(direct_runs):
-    for name in ("output_feedback", "output_feedback_paper_law"):
+    for name in ("output_feedback", "output_feedback_paper_law", "output_feedback_1e-8_ft", "output_feedback_1e-5_ft"):
         f = of_direct(direct_runs[name])
         assert f["velocity_error"] < 1.0 and f["altitude_error"] < 1.0 and f["chatter_deg"] < CHATTER_LIMIT
 
 
 def test_with_sensor_noise_output_feedback_leaves_the_models_validity(direct_runs):
-    """0.05 ft/s and 0.1 ft per 1 ms sample: differentiating h five times amplifies it past what the loop
-    holds (README): the plant refuses the step where alpha passes 10 deg."""
+    """0.05 ft/s and 0.1 ft per 1 ms sample: differentiating h four times amplifies it past what the loop
+    holds (README): the layer the estimates' bandwidth allows is too wide to hold alpha, and the plant refuses
+    the step where it passes 10 deg (at 1.067 s with the layer as designed)."""
     result = direct_runs["noisy_output_feedback"]
-    assert result["failure"].startswith("at t = 1.067 s: alpha = ")  # 0.914 s before the protection's lead
-    assert abs(result["time"][-1] - 1.066) < 1e-9
+    assert result["failure"].startswith("at t = 8.868 s: alpha = ")
+    assert abs(result["time"][-1] - 8.867) < 1e-9
+
+
+def test_the_instability_a_fixed_layer_meets_at_1e_8_ft_of_noise(direct_runs):
+    """The mode's instability (docs/derivation.md, section 12): with Phi as designed, 1e-8 ft of noise on h
+    slows the homogeneous differentiators below the inner loop's gain; the elevator rides its rate limit most of
+    the time and the plant refuses the step at 10.8 s. With the layer kept below their bandwidth the same noise
+    tracks within the spec (test_figures_are_pinned)."""
+    result = direct_runs["output_feedback_fixed_layer_1e-8_ft"]
+    assert result["failure"].startswith("at t = 10.836 s: alpha = ")
+    shares = time_on_limits(result["time"], result["beta_c"], result["delta_e"])
+    assert shares["elevator_rate_limited_late_pct"] > 50.0  # 60.2 %
+    assert time_on_limits(*(direct_runs["output_feedback_1e-8_ft"][k] for k in ("time", "beta_c", "delta_e")))[
+        "elevator_rate_limited_late_pct"] == 0.0
 
 
 def test_with_sensor_noise_supplied_derivatives_track_and_the_filters_keep_the_elevator_still(direct_runs):

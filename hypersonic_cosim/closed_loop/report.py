@@ -22,8 +22,9 @@ from .scenario import Scenario
 #: protection, the centres on the references; docs/fmus/controller.md, "What the default law changes")
 PAPERS_LAW = {"k_I": (0.0, 0.0), "Phi": 10.0, "output_filter": (0.0, 0.0), "blend_rate": (0.0, 0.0),
               "protection_gain": 0.0, "centre_reference": (0,) * len(winged_cone().network_inputs)}
-#: Output feedback (section 12): only V and h measured, with the integral option and a wider boundary layer
-OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (0.5, 0.5), "Phi": 30.0}
+#: Output feedback (section 12): only V and h measured, with a stronger integral term and the boundary layer kept
+#: below the differentiators' bandwidth (layer_gain: what removes the mode's instability)
+OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (2.0, 2.0), "Phi": 30.0, "layer_gain": 25000.0}
 #: The navigation measurement mode (section 12): V, V', h, h', h'' measured, V'' and h''' estimated by Levant
 #: differentiators of V' and h''; the wider boundary layer and the stronger integral term the estimates' noise asks
 NAVIGATION_MEASUREMENT = {"measurement": 2, "Phi": 300.0, "k_I": (2.0, 2.0)}
