@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from hypersonic_cosim.fmu_plant.errors import PlantError
-from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE
+from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE, Sensors
 from hypersonic_cosim.fmu_reference.commands import PrefilteredStep, ReferenceParameters
 
 from .envelope import ALTITUDES, MACHS, RECORDED, condition_overrides
@@ -64,7 +64,7 @@ from .metrics import (
     throttle_holds,
     time_on_limits,
 )
-from .report import NAVIGATION_MEASUREMENT, controller_overrides, sensor_overrides
+from .report import NAVIGATION_MEASUREMENT, OUTPUT_FEEDBACK, controller_overrides, sensor_overrides
 
 SYSTEM = "build/HypersonicLoopAllNative.ssp"
 STOP = 60.0                   #: the stop time of a case whose windows it leaves long enough [s]
@@ -81,6 +81,9 @@ PAPER_WINDOWS = (VELOCITY_FROM, ALTITUDE_FROM)  #: the paper's windows: |V - V_d
 #: and half the sample period (31 ft/s of h' on the sine: 0.31 ft per 10 ms)
 SENSOR_TIMING = ((0.01, 0.005), (0.01, 0.02))
 FAULT_TIME, FAULT_FACTOR, FAULT_JUDGED_AFTER = 30.0, 0.3, 10.0  #: [s], [-], [s]
+#: white noise on h alone [ft per 1 ms sample] for the V-and-h-only mode: far below a sensor's, what seeded its
+#: instability with the boundary layer as designed (docs/derivation.md, section 12)
+ALTITUDE_NOISE = (1e-8, 1e-5)
 
 
 @dataclass(frozen=True)
@@ -200,6 +203,17 @@ def cases():
         table.append(Case("sensors", f"{name}, led {lead * 1e3:g} ms",
                           _items({**sensor_overrides(timed), "controller.sensor_lead_V": lead,
                                   "controller.sensor_lead_h": lead})))
+    feedback = controller_overrides(OUTPUT_FEEDBACK)
+    only = f"V and h measured only (measurement = {OUTPUT_FEEDBACK['measurement']})"
+    widened = f"{only}, layer_gain {OUTPUT_FEEDBACK['layer_gain']:,.0f} ft/s4"
+    table.append(Case("sensors", f"the paper's, no noise, {widened}", _items(feedback)))
+    for sigma in ALTITUDE_NOISE:
+        noise = sensor_overrides(Sensors(noise=(0.0, sigma, 0.0, 0.0, 0.0), seed=1))
+        table.append(Case("sensors", f"the paper's, h noise {sigma:g} ft, {widened}", _items({**noise, **feedback})))
+    table.append(Case("sensors", f"the paper's, h noise {ALTITUDE_NOISE[0]:g} ft, {only}, the layer as designed "
+                                 "(layer_gain 0)",
+                      _items({**sensor_overrides(Sensors(noise=(0.0, ALTITUDE_NOISE[0], 0.0, 0.0, 0.0), seed=1)),
+                              **feedback, "controller.layer_gain": 0.0})))
     table.append(Case("fault", f"the paper's, elevator effectiveness x {FAULT_FACTOR:g} from {FAULT_TIME:g} s",
                       _items({"plant.elevator_fault_time": FAULT_TIME, "plant.elevator_fault_factor": FAULT_FACTOR}),
                       (FAULT_TIME + FAULT_JUDGED_AFTER,) * 2))
