@@ -89,6 +89,7 @@ def trim(p, mach=15.0, altitude=110_000.0):
             break  # no step reduces the residual any more: as close as rounding allows
     x, u = _condition(unknowns, speed, altitude)
     if not np.max(np.abs(left)) <= TRIM_TOLERANCE:
-        raise InvalidParameterError(f"no trim at Mach {mach}, {altitude} ft: Newton's method left the residual "
-                                    f"{left.tolist()} (|V'|, |gamma'|, |q'| must be <= {TRIM_TOLERANCE})")
+        raise InvalidParameterError(f"no trim at Mach {mach:g}, {altitude:,.0f} ft: Newton's method left the "
+                                    f"residual V' = {left[0]:.3g} ft/s2, gamma' = {left[1]:.3g} rad/s, q' = "
+                                    f"{left[2]:.3g} rad/s2 (each must be within +-{TRIM_TOLERANCE:g})")
     return TrimPoint(x, u, tuple(float(v) for v in left))

@@ -53,7 +53,9 @@ def test_newton_trim_agrees_with_scipy_root(vehicle, mach, altitude):
 
 
 def test_no_trim_is_refused_with_the_residual():
-    with pytest.raises(InvalidParameterError, match=r"no trim at Mach 10.0, 120000.0 ft: Newton's method left"):
+    reason = (r"no trim at Mach 10, 120,000 ft: Newton's method left the residual V' = -0.00841 ft/s2, "
+              r"gamma' = -0.000274 rad/s, q' = -0.00293 rad/s2 \(each must be within \+-1e-09\)")
+    with pytest.raises(InvalidParameterError, match=reason):
         trim(VehicleParameters(), 10.0, 120_000.0)
 
 
