@@ -26,8 +26,9 @@ PAPERS_LAW = {"k_I": (0.0, 0.0), "Phi": 10.0, "output_filter": (0.0, 0.0), "blen
 #: below the differentiators' bandwidth (layer_gain: what removes the mode's instability)
 OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (2.0, 2.0), "Phi": 30.0, "layer_gain": 25000.0}
 #: The navigation measurement mode (section 12): V, V', h, h', h'' measured, V'' and h''' estimated by Levant
-#: differentiators of V' and h''; the wider boundary layer and the stronger integral term the estimates' noise asks
-NAVIGATION_MEASUREMENT = {"measurement": 2, "Phi": 300.0, "k_I": (2.0, 2.0)}
+#: differentiators of V' and h''; the boundary layer kept below their bandwidth (layer_gain: as wide as the
+#: estimates' noise asks, narrow without it) and the stronger integral term that takes up the layer's offset
+NAVIGATION_MEASUREMENT = {"measurement": 2, "Phi": 30.0, "k_I": (2.0, 2.0), "layer_gain": 12000.0}
 #: Sensor noise the README reports: standard deviations per 1 ms sample (section 12)
 SENSOR_NOISE = Sensors(noise=(0.05, 0.1, 0.0, 0.0, 0.0), seed=1)
 
