@@ -191,7 +191,7 @@ def cases():
                       _items(sensor_overrides(NAVIGATION_GRADE))))
     mode, estimating = NAVIGATION_MEASUREMENT, controller_overrides(NAVIGATION_MEASUREMENT)
     estimated = (f"V'' and h''' estimated (measurement = {mode['measurement']}, Phi {mode['Phi']:g} ft/s3, k_I "
-                 f"{mode['k_I'][0]:g} 1/s)")
+                 f"{mode['k_I'][0]:g} 1/s, layer_gain {mode['layer_gain']:,.0f} ft/s4)")
     table.append(Case("sensors", f"the paper's, no noise, {estimated}", _items(estimating)))
     table.append(Case("sensors", f"the paper's, navigation grade, {estimated}",
                       _items({**sensor_overrides(NAVIGATION_GRADE), **estimating})))
