@@ -65,6 +65,7 @@ from .metrics import (
     time_on_limits,
 )
 from .report import NAVIGATION_MEASUREMENT, OUTPUT_FEEDBACK, controller_overrides, sensor_overrides
+from .scenario import Scenario
 
 SYSTEM = "build/HypersonicLoopAllNative.ssp"
 STOP = 60.0                   #: the stop time of a case whose windows it leaves long enough [s]
@@ -171,15 +172,25 @@ def cases():
     """Every field case, in the table's order."""
     paper = _items({})
     table = []
+    navigation = sensor_overrides(NAVIGATION_GRADE)
+    mode, estimating = NAVIGATION_MEASUREMENT, controller_overrides(NAVIGATION_MEASUREMENT)
+    estimated = (f"V'' and h''' estimated (measurement = {mode['measurement']}, Phi {mode['Phi']:g} ft/s3, k_I "
+                 f"{mode['k_I'][0]:g} 1/s, layer_gain {mode['layer_gain']:,.0f} ft/s4)")
+    trimmed, across = Scenario().plant, []  # across: the sensor cases at the other trimmed conditions
     for mach in MACHS:
         for altitude in ALTITUDES:
             at = _at(mach, altitude)
             if at is None:  # Mach 10 at 120,000 ft: no equilibrium
                 continue
+            where = f"Mach {mach:g}, {altitude:,.0f} ft"
             for name, (reference, windows, stop, start) in maneuvers().items():
                 overrides = {**at, **{f"reference.{k}": v for k, v in reference.items()}}
-                table.append(Case("maneuver", f"Mach {mach:g}, {altitude:,.0f} ft: {name}", _items(overrides),
-                                  windows, stop, maneuver_start=start))
+                table.append(Case("maneuver", f"{where}: {name}", _items(overrides), windows, stop,
+                                  maneuver_start=start))
+            if (mach, altitude) != (trimmed.trim_mach, trimmed.trim_altitude):  # the paper's: the sensor cases below
+                across.append(Case("sensors", f"{where}: the paper's, navigation grade", _items({**at, **navigation})))
+                across.append(Case("sensors", f"{where}: the paper's, navigation grade, {estimated}",
+                                   _items({**at, **navigation, **estimating})))
     for step in (2.5e-4, 5e-4, 1e-3, 2e-3, 5e-3, 8e-3, 1e-2):
         for algorithm in ("gauss-seidel", "jacobi"):
             table.append(Case("host step", f"the paper's, {step * 1e3:g} ms, {algorithm}", paper,
@@ -188,13 +199,10 @@ def cases():
     table.append(Case("sensors", "the paper's, V noise 0.5 ft/s, h noise 2 ft",
                       _items({"plant.V_noise": 0.5, "plant.h_noise": 2.0})))
     table.append(Case("sensors", "the paper's, navigation grade (V, h, h_dot, V_dot, h_ddot measured)",
-                      _items(sensor_overrides(NAVIGATION_GRADE))))
-    mode, estimating = NAVIGATION_MEASUREMENT, controller_overrides(NAVIGATION_MEASUREMENT)
-    estimated = (f"V'' and h''' estimated (measurement = {mode['measurement']}, Phi {mode['Phi']:g} ft/s3, k_I "
-                 f"{mode['k_I'][0]:g} 1/s, layer_gain {mode['layer_gain']:,.0f} ft/s4)")
+                      _items(navigation)))
     table.append(Case("sensors", f"the paper's, no noise, {estimated}", _items(estimating)))
-    table.append(Case("sensors", f"the paper's, navigation grade, {estimated}",
-                      _items({**sensor_overrides(NAVIGATION_GRADE), **estimating})))
+    table.append(Case("sensors", f"the paper's, navigation grade, {estimated}", _items({**navigation, **estimating})))
+    table += across
     for period, lag in SENSOR_TIMING:
         timed = replace(NAVIGATION_GRADE, sample_period=(period,) * len(CHANNELS), lag=(lag,) * len(CHANNELS))
         name = f"the paper's, navigation grade sampled every {period * 1e3:g} ms, lag {lag * 1e3:g} ms"
