@@ -138,6 +138,26 @@ def test_ctrl_c_prints_one_line_and_a_damaged_folder_heals_on_resume(tmp_path):
     assert lost and (out / "parts" / "set-aside" / damaged.name).exists()
 
 
+def test_an_embedded_worker_keeps_the_teardowns_race_off_the_terminal():
+    """The race the Ctrl-C test above can lose (1 in 4 runs under load): a worker's heartbeat to the scheduler
+    the interrupt just closed logs an ERROR and a traceback on the terminal. Our own workers drop it, and keep
+    reporting memory pressure."""
+    import logging
+
+    from hypersonic_cosim.campaign.engine import quiet_worker
+    names = ("distributed.worker", "distributed.worker.memory")
+    levels = [logging.getLogger(name).level for name in names]
+    try:
+        quiet_worker()
+        worker, memory = (logging.getLogger(name) for name in names)
+        assert not worker.isEnabledFor(logging.ERROR)  # "Failed to communicate with scheduler during heartbeat."
+        assert not logging.getLogger("distributed.worker.state_machine").isEnabledFor(logging.ERROR)
+        assert memory.isEnabledFor(logging.WARNING)
+    finally:
+        for name, level in zip(names, levels):
+            logging.getLogger(name).setLevel(level)
+
+
 def test_a_full_disk_stops_the_campaign_in_one_line_and_the_resume_loses_no_run(tmp_path, monkeypatch, capsys):
     import errno
 

@@ -108,6 +108,16 @@ def quiet_shutdown():
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
+def quiet_worker():
+    """An embedded worker's Dask loggers silenced but for memory pressure: in our own cluster all a worker can
+    say of a run reaches the campaign through the run's future (its outcome, its exception, a KilledWorker),
+    and the scheduler lives in this process, so its own log adds only the teardown's race (a heartbeat to
+    the scheduler just closed by a Ctrl-C: an ERROR and a traceback) and cancelled tasks' reports."""
+    import logging
+    logging.getLogger("distributed.worker").setLevel(logging.CRITICAL)
+    logging.getLogger("distributed.worker.memory").setLevel(logging.WARNING)  # a worker near its memory limit
+
+
 def execute(jobs, workers=None, scheduler=None, on_outcome=None):
     """Run ``jobs`` (any iterable, taken lazily) on Dask; calls ``on_outcome(outcome, crashed)`` as each
     finishes (in completion order)."""
@@ -130,14 +140,13 @@ def execute(jobs, workers=None, scheduler=None, on_outcome=None):
             finally:
                 signal.signal(signal.SIGINT, previous)
         client = Client(scheduler or cluster)
-        if cluster is not None:  # our own workers: their reports of tasks cancelled by a Ctrl-C silenced too
+        if cluster is not None:  # our own workers: their reports of a Ctrl-C's teardown silenced too
             from distributed.diagnostics.plugin import WorkerPlugin
 
-            class QuietCancellations(WorkerPlugin):
+            class QuietWorker(WorkerPlugin):
                 def setup(self, worker):
-                    import logging
-                    logging.getLogger("distributed.worker.state_machine").setLevel(logging.ERROR)
-            client.register_plugin(QuietCancellations(), name="quiet-cancellations")
+                    quiet_worker()
+            client.register_plugin(QuietWorker(), name="quiet-worker")
         _dashboard(client)
         try:
             jobs = iter(jobs)
