@@ -512,3 +512,22 @@ def test_the_protection_leads_alpha_by_its_backward_difference():
     k = p.protection_gain
     assert second.S[1] - plain.S[1] == pytest.approx(k * expected, rel=1e-9)
     assert second.v[1] - plain.v[1] == pytest.approx(k * expected / 1e-3, rel=1e-9)
+
+
+def test_the_led_protection_multiplies_the_elevators_gain_while_it_acts():
+    """Section 16, "The gain": where it acts, d/dt k dz(alpha + tau alpha') holds k tau alpha'' and so k tau
+    dq'/d(delta_e) of the elevator, beside S_h's own B_22. From the plant at trim (dq'/d(delta_e) by central
+    differences of its equations of motion): 30.6 and 33.0 times B_22 at Mach 10 / 110,000 ft and Mach 12 /
+    120,000 ft with the default gain and lead (76 and 83 at the former 5e4 ft/s3 per rad)."""
+    from hypersonic_cosim.closed_loop.scenario import Scenario
+    from hypersonic_cosim.fmu_plant.derivatives import input_output_form
+    from hypersonic_cosim.fmu_plant.dynamics import rates
+    from hypersonic_cosim.fmu_plant.trim import trim
+    p, vehicle = winged_cone().parameters(), Scenario().vehicle
+    for (mach, altitude), ratio in (((10.0, 110_000.0), 30.6), ((12.0, 120_000.0), 33.0)):
+        point = trim(vehicle, mach, altitude)
+        (beta_c, delta_e), d = point.inputs, 1e-6  # rad
+        dq = (rates(point.state, (beta_c, delta_e + d), vehicle)[4]
+              - rates(point.state, (beta_c, delta_e - d), vehicle)[4]) / (2.0 * d)  # 1/s2
+        B = input_output_form(np.array(point.state), vehicle)[1]
+        assert p.protection_gain * p.protection_lead * dq / B[1, 1] == pytest.approx(ratio, rel=0.01)

@@ -59,19 +59,19 @@ def test_with_sensor_noise_output_feedback_leaves_the_models_validity(direct_run
     holds (README): the layer the estimates' bandwidth allows is too wide to hold alpha, and the plant refuses
     the step where it passes 10 deg (at 1.019 s with the layer as designed)."""
     result = direct_runs["noisy_output_feedback"]
-    assert result["failure"].startswith("at t = 5.313 s: alpha = ")
-    assert abs(result["time"][-1] - 5.312) < 1e-9
+    assert result["failure"].startswith("at t = 5.260 s: alpha = ")
+    assert abs(result["time"][-1] - 5.259) < 1e-9
 
 
 def test_the_instability_a_fixed_layer_meets_at_1e_8_ft_of_noise(direct_runs):
     """The mode's instability (docs/derivation.md, section 12): with Phi as designed, 1e-8 ft of noise on h
     slows the homogeneous differentiators below the inner loop's gain; the elevator rides its rate limit most of
-    the time and the plant refuses the step at 13.5 s. With the layer kept below their bandwidth the same noise
+    the time and the plant refuses the step at 8.1 s. With the layer kept below their bandwidth the same noise
     tracks within the spec (test_figures_are_pinned)."""
     result = direct_runs["output_feedback_fixed_layer_1e-8_ft"]
-    assert result["failure"].startswith("at t = 13.474 s: alpha = ")
+    assert result["failure"].startswith("at t = 8.108 s: alpha = ")
     shares = time_on_limits(result["time"], result["beta_c"], result["delta_e"])
-    assert shares["elevator_rate_limited_late_pct"] > 50.0  # 64.0 %
+    assert shares["elevator_rate_limited_late_pct"] > 50.0  # 52.7 %
     assert time_on_limits(*(direct_runs["output_feedback_1e-8_ft"][k] for k in ("time", "beta_c", "delta_e")))[
         "elevator_rate_limited_late_pct"] == 0.0
 
