@@ -24,8 +24,8 @@ FMUS = [BUILD / n for n in ("ReferenceGenerator.fmu", "AdaptiveSlidingController
 NATIVE_FMUS = [BUILD / n for n in ("ReferenceGeneratorNative.fmu", "AdaptiveSlidingControllerNative.fmu",
                                    "HypersonicPlantNative.fmu")]
 #: s: each native FMU alone on at most this: the plant, open-loop unstable, fed the loop's commands amplifies the
-#: rounding of fmpy's step sizes by about 1000 every 10 s (1e-14 of its magnitude at 2 s, 6e-12 at 10 s, 1e-5 at
-#: 30 s) until it leaves its envelope and refuses a step before 60 s
+#: rounding of fmpy's step sizes by about 1000 every 10 s after the first 10 (8e-15 of its magnitude at 2 s, 1.3e-13
+#: at 10 s, 2.6e-7 at 30 s) until it leaves its envelope and refuses a step at 54.3 s
 ALONE = 10.0
 HEADER = ("| tool | what ran | result | max diff vs ours, Gauss-Seidel: h ft / V ft/s / beta_c / delta_e rad "
           "| vs ours, Jacobi |\n|---|---|---|---|---|")
