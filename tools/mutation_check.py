@@ -121,6 +121,8 @@ MUTANTS = (
            "flags = (0,) * len(self.network_centre)", ("tests/test_controller_limits.py",)),
     Mutant("boundary layer Phi 14 -> 15", "fmu_controller/descriptions/winged_cone.toml", "Phi = 14.0 ",
            "Phi = 15.0 ", ("tests/test_paper_scenario_direct.py",)),
+    Mutant("protection gain 2e4 -> 2.2e4", "fmu_controller/descriptions/winged_cone.toml", "gain = 2.0e4 ",
+           "gain = 2.2e4 ", ("tests/test_controller_laws.py",)),
     Mutant("differentiator's Taylor terms cut to explicit Euler", "fmu_controller/differentiator.py",
            "for j in range(1, n - i + 1))", "for j in range(1, min(2, n - i + 1)))",
            ("tests/test_differentiator.py",)),
