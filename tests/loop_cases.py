@@ -6,23 +6,18 @@ from hypersonic_cosim.closed_loop.report import (
     NAVIGATION_MEASUREMENT,
     OUTPUT_FEEDBACK,
     PAPERS_LAW,
+    altitude_noise,
     with_controller,
     with_noise,
     with_papers_law,
 )
 from hypersonic_cosim.closed_loop.scenario import Scenario, at_flight_condition
-from hypersonic_cosim.fmu_plant.sensors import NAVIGATION_GRADE, Sensors
+from hypersonic_cosim.fmu_plant.sensors import NAVIGATION_GRADE
 from hypersonic_cosim.fmu_plant.vehicle import VehicleParameters
 
 #: a vehicle off the nominal model in every factor the plant has, the controller unchanged
 PERTURBED_VEHICLE = VehicleParameters(mass=1.05 * 9375.0, density_factor=1.1, lift_factor=0.9, drag_factor=1.1,
                                       moment_factor=1.1, thrust_factor=0.9)
-
-
-def _altitude_noise(sigma):
-    """Noise of ``sigma`` [ft] per 1 ms sample on h alone: far below any sensor's, what seeds the V-and-h-only
-    mode's instability (docs/derivation.md, section 12)."""
-    return Sensors(noise=(0.0, sigma, 0.0, 0.0, 0.0), seed=1)
 
 
 def _perturbed():
@@ -50,10 +45,10 @@ CASES = {
     "noisy_output_feedback": (lambda: with_noise(with_controller(OUTPUT_FEEDBACK)), "adaptive"),
     # the instability: the boundary layer as designed, 1e-8 ft on h; and with the layer kept below the bandwidth
     "output_feedback_fixed_layer_1e-8_ft": (
-        lambda: with_noise(with_controller({**OUTPUT_FEEDBACK, "layer_gain": 0.0}), _altitude_noise(1e-8)), "adaptive"),
-    "output_feedback_1e-8_ft": (lambda: with_noise(with_controller(OUTPUT_FEEDBACK), _altitude_noise(1e-8)),
+        lambda: with_noise(with_controller({**OUTPUT_FEEDBACK, "layer_gain": 0.0}), altitude_noise(1e-8)), "adaptive"),
+    "output_feedback_1e-8_ft": (lambda: with_noise(with_controller(OUTPUT_FEEDBACK), altitude_noise(1e-8)),
                                 "adaptive"),
-    "output_feedback_1e-5_ft": (lambda: with_noise(with_controller(OUTPUT_FEEDBACK), _altitude_noise(1e-5)),
+    "output_feedback_1e-5_ft": (lambda: with_noise(with_controller(OUTPUT_FEEDBACK), altitude_noise(1e-5)),
                                 "adaptive"),
     "navigation_grade": (lambda: with_noise(sensors=NAVIGATION_GRADE), "adaptive"),
     "navigation_measured": (lambda: with_noise(with_controller(NAVIGATION_MEASUREMENT), NAVIGATION_GRADE), "adaptive"),

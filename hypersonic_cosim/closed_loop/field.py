@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from hypersonic_cosim.fmu_plant.errors import PlantError
-from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE, Sensors
+from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE
 from hypersonic_cosim.fmu_reference.commands import PrefilteredStep, ReferenceParameters
 
 from .envelope import ALTITUDES, MACHS, RECORDED, condition_overrides
@@ -64,7 +64,7 @@ from .metrics import (
     throttle_holds,
     time_on_limits,
 )
-from .report import NAVIGATION_MEASUREMENT, OUTPUT_FEEDBACK, controller_overrides, sensor_overrides
+from .report import NAVIGATION_MEASUREMENT, OUTPUT_FEEDBACK, altitude_noise, controller_overrides, sensor_overrides
 from .scenario import Scenario
 
 SYSTEM = "build/HypersonicLoopAllNative.ssp"
@@ -216,11 +216,11 @@ def cases():
     widened = f"{only}, layer_gain {OUTPUT_FEEDBACK['layer_gain']:,.0f} ft/s4"
     table.append(Case("sensors", f"the paper's, no noise, {widened}", _items(feedback)))
     for sigma in ALTITUDE_NOISE:
-        noise = sensor_overrides(Sensors(noise=(0.0, sigma, 0.0, 0.0, 0.0), seed=1))
+        noise = sensor_overrides(altitude_noise(sigma))
         table.append(Case("sensors", f"the paper's, h noise {sigma:g} ft, {widened}", _items({**noise, **feedback})))
     table.append(Case("sensors", f"the paper's, h noise {ALTITUDE_NOISE[0]:g} ft, {only}, the layer as designed "
                                  "(layer_gain 0)",
-                      _items({**sensor_overrides(Sensors(noise=(0.0, ALTITUDE_NOISE[0], 0.0, 0.0, 0.0), seed=1)),
+                      _items({**sensor_overrides(altitude_noise(ALTITUDE_NOISE[0])),
                               **feedback, "controller.layer_gain": 0.0})))
     table.append(Case("fault", f"the paper's, elevator effectiveness x {FAULT_FACTOR:g} from {FAULT_TIME:g} s",
                       _items({"plant.elevator_fault_time": FAULT_TIME, "plant.elevator_fault_factor": FAULT_FACTOR}),

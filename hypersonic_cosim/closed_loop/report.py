@@ -33,6 +33,12 @@ NAVIGATION_MEASUREMENT = {"measurement": 2, "Phi": 30.0, "k_I": (2.0, 2.0), "lay
 SENSOR_NOISE = Sensors(noise=(0.05, 0.1, 0.0, 0.0, 0.0), seed=1)
 
 
+def altitude_noise(sigma):
+    """White noise of ``sigma`` [ft] per 1 ms sample on h alone (seed 1): far below any sensor's, what seeds the
+    V-and-h-only mode's instability with the boundary layer as designed (docs/derivation.md, section 12)."""
+    return Sensors(noise=tuple(sigma if channel == "h" else 0.0 for channel in CHANNELS), seed=1)
+
+
 def controller_overrides(settings, component="controller"):
     """The controller record's ``settings`` ({field: value}) as the winged-cone FMU's parameter overrides."""
     per_output = {field: key for key, field in PER_OUTPUT.items()}
