@@ -190,12 +190,10 @@ class ControllerParameters:
                 raise InvalidParameterError(f"relative_degrees = {self.relative_degrees!r}: measurement = "
                                             f"{self.measurement} needs a differentiator of order {top}, at most "
                                             f"{MAX_DIFFERENTIATOR_ORDER}")
-        if self.output_filter and (len(self.output_filter) != m or not all(k >= 0 for k in self.output_filter)):
-            raise InvalidParameterError(f"output_filter = {self.output_filter!r} must hold {m} values >= 0 [1/s]")
-        if self.output_lead and (len(self.output_lead) != m or not all(t >= 0 for t in self.output_lead)):
-            raise InvalidParameterError(f"output_lead = {self.output_lead!r} must hold {m} values >= 0 [s]")
-        if self.blend_rate and (len(self.blend_rate) != m or not all(a >= 0 for a in self.blend_rate)):
-            raise InvalidParameterError(f"blend_rate = {self.blend_rate!r} must hold {m} values >= 0 [1/s]")
+        for name, unit in (("output_filter", "1/s"), ("output_lead", "s"), ("blend_rate", "1/s")):  # 0: off
+            values = getattr(self, name)
+            if values and (len(values) != m or not all(v >= 0 for v in values)):
+                raise InvalidParameterError(f"{name} = {values!r} must hold {m} values >= 0 [{unit}]")
         if self.protection_gain and not (self.protection_gain > 0 and self.protection_limit > 0 and
                                          1 <= self.protected_output <= m and 1 <= self.protected_input <= dimension):
             raise InvalidParameterError(f"protection_gain = {self.protection_gain!r} needs protection_gain > 0, "

@@ -490,24 +490,18 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
                    MAX_ORDER);
         }
     }
-    for (k = 0; p->output_filter && k < m; k++)
-        if (!(p->output_filter[k] >= 0)) {
-            put(&w, "output_filter = ");
-            put_reals(&w, p->output_filter, m);
-            REFUSE(" must hold %d values >= 0 [1/s]", m);
-        }
-    for (k = 0; p->output_lead && k < m; k++)
-        if (!(p->output_lead[k] >= 0)) {
-            put(&w, "output_lead = ");
-            put_reals(&w, p->output_lead, m);
-            REFUSE(" must hold %d values >= 0 [s]", m);
-        }
-    for (k = 0; p->blend_rate && k < m; k++)
-        if (!(p->blend_rate[k] >= 0)) {
-            put(&w, "blend_rate = ");
-            put_reals(&w, p->blend_rate, m);
-            REFUSE(" must hold %d values >= 0 [1/s]", m);
-        }
+    {   /* the per-output options (0 or NULL: off), each m values >= 0 */
+        const struct { const char *name; const double *values; const char *unit; } options[] = {
+            {"output_filter", p->output_filter, "1/s"}, {"output_lead", p->output_lead, "s"},
+            {"blend_rate", p->blend_rate, "1/s"}};
+        for (j = 0; j < (int)(sizeof options / sizeof options[0]); j++)
+            for (k = 0; options[j].values && k < m; k++)
+                if (!(options[j].values[k] >= 0)) {
+                    put(&w, "%s = ", options[j].name);
+                    put_reals(&w, options[j].values, m);
+                    REFUSE(" must hold %d values >= 0 [%s]", m, options[j].unit);
+                }
+    }
     if (p->protection_gain != 0.0 && !(p->protection_gain > 0 && p->protection_limit > 0 && 1 <= p->protected_output
                                        && p->protected_output <= m && 1 <= p->protected_input
                                        && p->protected_input <= p->dimension)) {
@@ -588,11 +582,11 @@ void ctrl_free(ctrl_core *c) {
     free(c);
 }
 
-/* Phi in use (the Python core's _fit_boundary_layer): the design's Phi up to max_step, beyond it
- * Phi last_step / max_step, keeping the step over the layer's width the design verified (derivation, 14) */
 /* the time constant of the mean innovations [s] (parameters.INNOVATION_TIME) */
 #define CTRL_INNOVATION_TIME 1.0
 
+/* Phi in use (the Python core's _fit_boundary_layer): the design's Phi up to max_step, beyond it
+ * Phi last_step / max_step, keeping the step over the layer's width the design verified (derivation, 14) */
 static void fit_boundary_layer(ctrl_core *c) {
     double widening = c->last_step / c->max_step;
     int i;
