@@ -187,7 +187,7 @@ def test_a_handful_of_cases_give_their_rows_of_the_page(system):
     ``pytest -k handful`` while tuning."""
     chosen = [c for c in cases() if c.name in HANDFUL]
     assert len(chosen) == len(HANDFUL)
-    _check_rows([(c, run_case(system, c.parameters, c.step, c.algorithm, c.stop, c.windows, c.maneuver_start))
+    _check_rows([(c, run_case(system, c.parameters, c.step, c.algorithm, c.stop, c.windows, c.maneuver_start, c.asks))
                  for c in chosen], system)
 
 

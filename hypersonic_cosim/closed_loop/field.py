@@ -23,6 +23,9 @@ Each case's figures:
   and the chatter: the largest |delta_e(k+1) - delta_e(k)| [deg] from the velocity window's start on (the
   paper's 20 s; a maneuver's own transient, a fault's, is not chatter); for a step, the largest errors
   between its start and its windows, what the held throttle left (bounded: no windup);
+* for a maneuver, what it asks of the vehicle's model whatever the law does (:func:`asked_by`): the largest
+  |alpha| [deg], the throttle's range [-] and the largest |delta_e| [deg] of the quasi-steady pull-up that
+  flies its reference exactly (:mod:`~hypersonic_cosim.closed_loop.feasibility`);
 * passed: the spec met, the chatter at most 0.05 deg and the elevator on its rate limit at most 1 % of the
   time after the first second; or the master's reason when the run failed (a CoSimulationError: the plant
   refusing a step beyond its alpha limit), or why it was skipped (a parameter the system's FMU does not
@@ -49,6 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hypersonic_cosim.fmu_plant.actuators import Actuators
+from hypersonic_cosim.fmu_plant.configuration import PlantConfiguration
 from hypersonic_cosim.fmu_plant.errors import PlantError
 from hypersonic_cosim.fmu_plant.sensors import CHANNELS, NAVIGATION_GRADE
 from hypersonic_cosim.fmu_reference.commands import PrefilteredStep, ReferenceParameters
@@ -65,7 +70,7 @@ from .metrics import (
     time_on_limits,
 )
 from .report import NAVIGATION_MEASUREMENT, OUTPUT_FEEDBACK, altitude_noise, controller_overrides, sensor_overrides
-from .scenario import Scenario
+from .scenario import Scenario, at_flight_condition
 
 SYSTEM = "build/HypersonicLoopAllNative.ssp"
 STOP = 60.0                   #: the stop time of a case whose windows it leaves long enough [s]
@@ -97,6 +102,11 @@ class Case:
     step: float = 1e-3             #: communication step [s]
     algorithm: str = "gauss-seidel"
     maneuver_start: float | None = None  #: a step's start [s]: a throttle hold from it on postpones the windows
+
+    @property
+    def asks(self):
+        """Whether its figures say what the maneuver asks of the vehicle (:func:`asked_by`): the maneuvers'."""
+        return self.group == "maneuver"
 
 
 def _settling(bandwidth, order):
@@ -257,7 +267,23 @@ def errors_before(results, start, windows):
                  for y, opens in zip("Vh", windows))
 
 
-def run_case(system, parameters, step, algorithm, stop, windows, maneuver_start=None):
+def asked_by(parameters, stop):
+    """(max |alpha| [deg], the throttle's least and largest [-], max |delta_e| [deg]) the quasi-steady pull-up
+    asks along the reference of the ``parameters`` overrides from 0 to ``stop`` [s]
+    (:func:`~hypersonic_cosim.closed_loop.feasibility.asked`), the plant trimmed at their plant.trim_mach and
+    plant.trim_altitude: what the vehicle's model says a maneuver needs, whatever the law does."""
+    from .feasibility import asked
+    given = dict(parameters)
+    plant = Scenario().plant
+    scenario = at_flight_condition(Scenario(), given.get("plant.trim_mach", plant.trim_mach),
+                                   given.get("plant.trim_altitude", plant.trim_altitude))
+    reference = {name.split(".", 1)[1]: value for name, value in given.items() if name.startswith("reference.")}
+    _, alpha, beta, delta_e = asked(replace(scenario, reference=replace(scenario.reference, **reference)), stop)
+    return (math.degrees(np.abs(alpha).max()), float(beta.min()), float(beta.max()),
+            math.degrees(np.abs(delta_e).max()))
+
+
+def run_case(system, parameters, step, algorithm, stop, windows, maneuver_start=None, asks=False):
     """The figures of ``system`` through the master with the ``parameters`` overrides (("component.variable",
     value), ...) at ``step`` [s] in ``algorithm``'s order to ``stop`` [s], the tracking judged over
     ``windows`` (velocity's, altitude's start [s]), for a step starting at ``maneuver_start`` [s] over the
@@ -271,11 +297,12 @@ def run_case(system, parameters, step, algorithm, stop, windows, maneuver_start=
             component, variable = name.split(".", 1)
             by_component.setdefault(component, []).append(variable)
         return {"skipped": "needs " + "; ".join(f"the {c}'s {', '.join(v)}" for c, v in by_component.items())}
+    asked = {"asked": asked_by(parameters, stop)} if asks else {}
     try:
         results = simulate_ssp(system, stop_time=stop, step_size=step, algorithm=algorithm,
                                parameters=dict(parameters), outputs=RECORDED)
     except CoSimulationError as error:
-        return {"failure": str(error).splitlines()[0]}
+        return {**asked, "failure": str(error).splitlines()[0]}
     t, held_until = results["time"], None
     if maneuver_start is not None:
         windows, held_until = followed_windows(throttle_holds(t, results["controller.beta_c"]), windows,
@@ -285,7 +312,7 @@ def run_case(system, parameters, step, algorithm, stop, windows, maneuver_start=
                "windows": windows, "held_until": held_until}
     if maneuver_start is not None:
         figures["before_windows"] = errors_before(results, maneuver_start, windows)
-    return {**figures, "passed": passed(figures)}
+    return {**asked, **figures, "passed": passed(figures)}
 
 
 def passed(figures):
@@ -299,7 +326,7 @@ def run_all(system, table=None, workers=None):
     table = cases() if table is None else table
     # the most steps first, so that no long run is left alone at the end
     order = sorted(range(len(table)), key=lambda i: -table[i].stop / table[i].step)
-    columns = zip(*[(system, c.parameters, c.step, c.algorithm, c.stop, c.windows, c.maneuver_start)
+    columns = zip(*[(system, c.parameters, c.step, c.algorithm, c.stop, c.windows, c.maneuver_start, c.asks)
                     for c in (table[i] for i in order)])
     # spawned workers: each loads its FMUs fresh, whatever the parent process has loaded
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
@@ -307,7 +334,8 @@ def run_all(system, table=None, workers=None):
     return [(case, figures[i]) for i, case in enumerate(table)]
 
 
-HEADER = ["group", "case", "system", "step, order", "throttle held until", "windows: V, h from", "stop",
+HEADER = ["group", "case", "system", "step, order", "asked: max abs(alpha), throttle, max abs(delta_e)",
+          "throttle held until", "windows: V, h from", "stop",
           "max abs(V - V_d)", "max abs(h - h_d)", "before the windows: max abs(V - V_d), abs(h - h_d)",
           "max abs(alpha)", "max abs(delta_e)", "max delta_e rate", "delta_e on rate limit: all, after 1 s",
           "delta_e on deflection limit", "throttle at 0 or 1", "chatter in the V window", "passed"]
@@ -319,8 +347,10 @@ def _figure(value, unit):
 
 
 def row(case, figures, system_name):
-    held, windows = figures.get("held_until"), figures.get("windows", case.windows)
+    held, windows, asked = figures.get("held_until"), figures.get("windows", case.windows), figures.get("asked")
     cells = [case.group, case.name, system_name, f"{case.step * 1e3:g} ms, {case.algorithm}",
+             "-" if asked is None else f"{_figure(asked[0], 'deg')}, {asked[1]:.3g} to {asked[2]:.3g}, "
+                                       f"{_figure(asked[3], 'deg')}",
              "-" if held is None else f"{held:g} s", f"{windows[0]:g} s, {windows[1]:g} s", f"{case.stop:g} s"]
     if "skipped" in figures or "failure" in figures:
         reason = figures.get("skipped") or figures["failure"]
@@ -350,6 +380,11 @@ def summary(results):
             f"{sum('failure' in f for f in ran)} failed to run; {len(results) - len(ran)} skipped")
 
 
+def _protection_limit_deg():
+    from hypersonic_cosim.fmu_controller.description import winged_cone
+    return round(math.degrees(winged_cone().protection.limit), 6)
+
+
 def page(results, system, command):
     """docs/field-cases.md: the table with a header saying how it was made."""
     return "\n".join([
@@ -369,7 +404,14 @@ def page(results, system, command):
         f"fault from {FAULT_JUDGED_AFTER:g} s after it. The chatter is the largest step-to-step change of the",
         "elevator in the velocity window (from 20 s but for the steps and the fault, whose own transient is",
         "not chatter). The elevator figures are of `controller.delta_e` as the",
-        "master records it, the very value it sets on the plant's input `delta_e`. Passed: both errors under",
+        "master records it, the very value it sets on the plant's input `delta_e`. \"Asked\" is what a",
+        "maneuver asks of the vehicle's model whatever the law does: the largest abs(alpha), the throttle's range",
+        "and the largest abs(delta_e) of the quasi-steady pull-up that flies its reference exactly",
+        "(`hypersonic_cosim/closed_loop/feasibility.py`; a throttle above 1 is that multiple of full thrust, one",
+        "below 0 a thrust the engine cannot give): no law follows a command that asks alpha past the model's",
+        f"{math.degrees(PlantConfiguration().alpha_limit):g} deg, a throttle outside 0 to 1 or the elevator past "
+        f"its {math.degrees(Actuators().elevator_limit):g} deg, and this",
+        f"one holds alpha near its protection's {_protection_limit_deg():g} deg. Passed: both errors under",
         f"1 ft/s and 1 ft in their windows, the chatter at most {CHATTER_LIMIT:g} deg and the elevator on its",
         "rate limit (a change of at least 100 deg/s times the step) at most "
         f"{RATE_LIMITED_LIMIT:g} % of the time after the first second (the whole run's, transients included).",
