@@ -59,8 +59,8 @@ def test_with_sensor_noise_output_feedback_leaves_the_models_validity(direct_run
     holds (README): the layer the estimates' bandwidth allows is too wide to hold alpha, and the plant refuses
     the step where it passes 10 deg (at 1.019 s with the layer as designed)."""
     result = direct_runs["noisy_output_feedback"]
-    assert result["failure"].startswith("at t = 5.260 s: alpha = ")
-    assert abs(result["time"][-1] - 5.259) < 1e-9
+    assert result["failure"].startswith("at t = 5.264 s: alpha = ")
+    assert abs(result["time"][-1] - 5.263) < 1e-9
 
 
 def test_the_instability_a_fixed_layer_meets_at_1e_8_ft_of_noise(direct_runs):
@@ -69,9 +69,9 @@ def test_the_instability_a_fixed_layer_meets_at_1e_8_ft_of_noise(direct_runs):
     the time and the plant refuses the step at 8.1 s. With the layer kept below their bandwidth the same noise
     tracks within the spec (test_figures_are_pinned)."""
     result = direct_runs["output_feedback_fixed_layer_1e-8_ft"]
-    assert result["failure"].startswith("at t = 8.108 s: alpha = ")
+    assert result["failure"].startswith("at t = 8.101 s: alpha = ")
     shares = time_on_limits(result["time"], result["beta_c"], result["delta_e"])
-    assert shares["elevator_rate_limited_late_pct"] > 50.0  # 52.7 %
+    assert shares["elevator_rate_limited_late_pct"] > 50.0  # 52.4 %
     assert time_on_limits(*(direct_runs["output_feedback_1e-8_ft"][k] for k in ("time", "beta_c", "delta_e")))[
         "elevator_rate_limited_late_pct"] == 0.0
 

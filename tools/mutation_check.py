@@ -123,6 +123,8 @@ MUTANTS = (
            "Phi = 15.0 ", ("tests/test_paper_scenario_direct.py",)),
     Mutant("protection gain 2e4 -> 2.2e4", "fmu_controller/descriptions/winged_cone.toml", "gain = 2.0e4 ",
            "gain = 2.2e4 ", ("tests/test_controller_laws.py",)),
+    Mutant("protection limit 9.6 -> 9.3 deg", "fmu_controller/descriptions/winged_cone.toml",
+           "limit = 0.16755160819145562 ", "limit = 0.16231562043547265 ", ("tests/test_feasibility.py",)),
     Mutant("differentiator's Taylor terms cut to explicit Euler", "fmu_controller/differentiator.py",
            "for j in range(1, n - i + 1))", "for j in range(1, min(2, n - i + 1)))",
            ("tests/test_differentiator.py",)),
