@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hypersonic_cosim.closed_loop import direct
-from hypersonic_cosim.closed_loop.feasibility import SPACING, asked, flight_path
+from hypersonic_cosim.closed_loop.feasibility import SPACING, InfeasibleError, asked, flight_path, pull_up
 from hypersonic_cosim.closed_loop.scenario import Scenario, at_flight_condition
 from hypersonic_cosim.fmu_plant.dynamics import forces
 from hypersonic_cosim.fmu_plant.trim import trim
@@ -34,6 +34,14 @@ def test_the_flight_path_of_a_climb_at_constant_speed():
     assert (V, V_dot) == (15_000.0, 0.0)
     assert gamma == pytest.approx(np.arcsin(0.02), rel=1e-15)
     assert gamma_dot == pytest.approx(9.9 / (15_000.0 * np.cos(gamma)), rel=1e-15)
+
+
+def test_a_pull_up_no_solve_finds_names_its_residual():
+    """A flight path the equations cannot meet (gamma' not a number) is refused with the residual, in units."""
+    s = _maneuver(15.0, 110_000.0)
+    with pytest.raises(InfeasibleError, match=r"no pull-up at V = 15060.3 ft/s, h = 110000 ft, gamma' = nan rad/s: "
+                                              r"the residual V' .* ft/s2, gamma' nan rad/s, q' .* rad/s2"):
+        pull_up(s.vehicle, s.reference.V_0, 110_000.0, 0.0, 0.0, float("nan"), (0.03, 0.18, -0.007))
 
 
 def test_a_loop_that_tracks_flies_what_the_pull_up_asks():

@@ -27,14 +27,15 @@ _ROWS = (0, 1, 4)
 #: the plant's float ops with the thrust law's lower branch everywhere (its only ``where`` is the kink)
 _UNSATURATED = SimpleNamespace(**{**{name: f for name, f in vars(scalar_ops).items() if not name.startswith("_")},
                                    "where": lambda condition, if_true, if_false: if_true})
-#: the spacing of the reference's samples [s]: a tenth of the paper's sine's half period is 1 s
+#: the spacing of the reference's samples [s]: 200 to the 0.05 Hz sines' half period, 20 to the velocity
+#: step's prefilter time constant (1 s), so that the largest asked is found to well within the table's 3 digits
 SPACING = 0.05
 #: the largest residual of (V' [ft/s2], gamma' [rad/s], q' [rad/s2]) accepted
 TOLERANCE = 1e-9
 
 
 class InfeasibleError(ValueError):
-    """No pull-up flies the reference at a time (Newton's method found no solution near the last one)."""
+    """No pull-up flies the reference at a time: scipy's root found no solution near the last one."""
 
 
 def flight_path(velocity, altitude):

@@ -273,10 +273,9 @@ def asked_by(parameters, stop):
     (:func:`~hypersonic_cosim.closed_loop.feasibility.asked`), the plant trimmed at their plant.trim_mach and
     plant.trim_altitude: what the vehicle's model says a maneuver needs, whatever the law does."""
     from .feasibility import asked
-    given = dict(parameters)
-    plant = Scenario().plant
-    scenario = at_flight_condition(Scenario(), given.get("plant.trim_mach", plant.trim_mach),
-                                   given.get("plant.trim_altitude", plant.trim_altitude))
+    given, nominal = dict(parameters), Scenario()
+    scenario = at_flight_condition(nominal, given.get("plant.trim_mach", nominal.plant.trim_mach),
+                                   given.get("plant.trim_altitude", nominal.plant.trim_altitude))
     reference = {name.split(".", 1)[1]: value for name, value in given.items() if name.startswith("reference.")}
     _, alpha, beta, delta_e = asked(replace(scenario, reference=replace(scenario.reference, **reference)), stop)
     return (math.degrees(np.abs(alpha).max()), float(beta.min()), float(beta.max()),
