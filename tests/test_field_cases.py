@@ -24,6 +24,7 @@ from hypersonic_cosim.closed_loop.field import (
     row,
     run_all,
     run_case,
+    summary,
 )
 from hypersonic_cosim.closed_loop.metrics import commands, throttle_holds, time_on_limits, tracking
 from hypersonic_cosim.fmu_plant.actuators import Actuators
@@ -117,6 +118,16 @@ def test_the_chatter_is_taken_from_where_it_is_told():
     late, all_of_it = (commands(t, np.full(5, 0.5), delta_e, np.zeros(5), chatter_from=start)["chatter_deg"]
                        for start in (1.5, 1.0))  # a change counts from the point it ends at
     assert late == pytest.approx(0.02) and all_of_it == pytest.approx(0.3)
+
+
+def test_the_summary_counts_the_failing_maneuvers_asking_past_the_protection():
+    """Asked 9.7 deg and failing: counted; 9.7 and passing, 9.5 and failing, no "asked" (not a maneuver): not."""
+    results = [(None, {"asked": (9.7, 0.1, 0.9, 1.0), "passed": False}), (None, {"asked": (9.7, 0.1, 0.9, 1.0),
+                                                                              "passed": True}),
+               (None, {"asked": (9.5, 0.1, 0.9, 1.0), "failure": "refused"}), (None, {"passed": False}),
+               (None, {"skipped": "needs x"})]
+    assert summary(results) == ("1 of 4 cases run pass; 1 failed to run; 1 skipped; 1 of the 2 maneuvers that do "
+                                "not pass ask alpha past the protection's 9.6 deg")
 
 
 def test_passing_takes_the_spec_the_chatter_and_the_rate_limit_share():

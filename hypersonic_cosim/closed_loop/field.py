@@ -374,9 +374,14 @@ def table(results, system_name):
 
 
 def summary(results):
-    ran = [f for _, f in results if "skipped" not in f]
+    """How many pass, failed to run, were skipped; and how many of the maneuvers that do not pass ask alpha past
+    the protection's limit (no law within it follows them)."""
+    ran, limit = [f for _, f in results if "skipped" not in f], _protection_limit_deg()
+    failing = [f["asked"] for f in ran if "asked" in f and not f.get("passed", False)]
     return (f"{sum(f.get('passed', False) for f in ran)} of {len(ran)} cases run pass; "
-            f"{sum('failure' in f for f in ran)} failed to run; {len(results) - len(ran)} skipped")
+            f"{sum('failure' in f for f in ran)} failed to run; {len(results) - len(ran)} skipped; "
+            f"{sum(asked[0] > limit for asked in failing)} of the {len(failing)} maneuvers that do not pass ask "
+            f"alpha past the protection's {limit:g} deg")
 
 
 def _protection_limit_deg():
