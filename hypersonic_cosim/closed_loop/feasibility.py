@@ -80,8 +80,9 @@ def asked(scenario, stop, spacing=SPACING):
     times = np.arange(0.0, stop + 0.5 * spacing, spacing)
     solved = []
     for t in times:
-        V, gamma, V_dot, gamma_dot = flight_path(velocity.derivatives(t), altitude.derivatives(t))
-        guess = pull_up(scenario.vehicle, V, altitude.derivatives(t)[0], gamma, V_dot, gamma_dot, guess)
+        h = altitude.derivatives(t)
+        V, gamma, V_dot, gamma_dot = flight_path(velocity.derivatives(t), h)
+        guess = pull_up(scenario.vehicle, V, h[0], gamma, V_dot, gamma_dot, guess)
         solved.append(guess)
     alpha, beta, delta_e = np.array(solved).T
     return times, alpha, beta, delta_e

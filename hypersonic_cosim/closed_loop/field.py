@@ -385,8 +385,9 @@ def summary(results):
 
 
 def _protection_limit_deg():
+    """The default controller's alpha protection limit [deg] (its description's)."""
     from hypersonic_cosim.fmu_controller.description import winged_cone
-    return round(math.degrees(winged_cone().protection.limit), 6)
+    return math.degrees(winged_cone().protection.limit)
 
 
 def page(results, system, command):
