@@ -4,6 +4,8 @@
     u_bar = -[S_e^T (f^a + v) + k_PD ||S|| + sigma_v ||v|| + sigma_f ||f^a||] / mu^c   (4.5)
     mu^c  = mu^a + delta_mu sgn_h(mu^a),   |mu^c| >= delta_mu / 2 > 0
 
+With the option of section 17 a linear feedback on S, u - diag(k_lin) S / b, joins it.
+
 Four constituents: the switching law delta_mu sgn_h(mu^a) in the denominator,
 the PD term k_PD S, the time-varying sliding terms sigma_v ||v|| S_1 and
 sigma_f ||f^a|| S_1, and the estimators f^a, mu^a.
@@ -28,6 +30,13 @@ def control_effort(S_e, S_norm, f_a, v, v_norm, mu_c, k_pd, sigma_v, sigma_f):
 def control(u_bar, S, Phi, S_norm=None):
     """u = u_bar S_1 (4.4): the total effort apportioned along the direction of S."""
     return tuple(u_bar * s for s in sliding_unit_vector(S, Phi, S_norm))
+
+
+def linear_feedback(u, S, k_lin, b):
+    """u_i - k_lin,i S_i / b (docs/derivation.md, section 17): a feedback on S linear inside the boundary layer,
+    where the paper's PD term k_PD ||S|| S / Phi falls with ||S||^2; b, Assumption 1's lower bound of mu,
+    makes k_lin,i the least rate it adds to S_i."""
+    return tuple(w - k * s / b for w, k, s in zip(u, k_lin, S))
 
 
 def known_model_control(S, f, v, B, k_pd):

@@ -21,7 +21,7 @@ from operator import sub, truediv
 from typing import NamedTuple
 
 from .adaptation import f_weight_factor, mu_weight_factor, weight_rates
-from .control_law import compensated_gain, control, control_effort, known_model_control
+from .control_law import compensated_gain, control, control_effort, known_model_control, linear_feedback
 from .differentiator import Differentiator
 from .errors import InvalidInputError
 from .network import GaussianBasis
@@ -102,6 +102,7 @@ class AdaptiveSlidingController:
         self._k_f = tuple(float(k) for k in p.k_f)
         self.integral = (0.0,) * p.outputs  #: the integral of each surface [units of S times s]
         self._integrating = any(p.k_I)
+        self._linear = any(p.k_lin)
         self.previous_command = None  #: the last command (or the actuators' positions at the start), or None
         self.last_step = p.first_step  #: the communication step the rate limits assume [s]
         self._channels = tuple(zip(range(p.outputs), p.relative_degrees, p.bandwidths))
@@ -289,6 +290,8 @@ class AdaptiveSlidingController:
         u_bar, mu_c = self._effort(terms, f_a, mu_a, sign)
         rho = rho_switch(mu_a, p.b, p.delta_mu, p.Delta)
         u_law = control(u_bar, terms.S, self.Phi, terms.S_norm)
+        if self._linear:  # beyond the paper: a feedback on S linear inside the layer too (section 17)
+            u_law = linear_feedback(u_law, terms.S, p.k_lin, p.b)
         if self._transform:  # u = T w: the law sees T^T f + (T^T B T) w (docs/derivation.md, section 13)
             u_law = matvec(self._transform, u_law)
         u = self.limited(u_law)

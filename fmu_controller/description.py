@@ -23,10 +23,10 @@ from .parameters import ControllerParameters
 
 DESCRIPTIONS = Path(__file__).resolve().parent / "descriptions"
 #: [design] keys that take one value per output
-PER_OUTPUT = {"lambda": "bandwidths", "k_f": "k_f", "k_I": "k_I", "L": "lipschitz",
+PER_OUTPUT = {"lambda": "bandwidths", "k_f": "k_f", "k_I": "k_I", "k_lin": "k_lin", "L": "lipschitz",
               "filter_crossover": "output_filter", "sensor_lead": "output_lead", "blend_rate": "blend_rate"}
 #: [design] keys that may be left out, and their defaults (per output for the per-output keys); L = 0: not set
-OPTIONAL_DESIGN = {"k_I": 0.0, "L": 0.0, "filter_crossover": 0.0, "sensor_lead": 0.0, "blend_rate": 0.0,
+OPTIONAL_DESIGN = {"k_I": 0.0, "k_lin": 0.0, "L": 0.0, "filter_crossover": 0.0, "sensor_lead": 0.0, "blend_rate": 0.0,
                    "first_step": 1e-3, "max_step": 1e-3, "measurement": 0, "differentiator_extra_order": 0,
                    "layer_gain": 0.0}
 #: [design] keys that take one number

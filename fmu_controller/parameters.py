@@ -70,6 +70,9 @@ class ControllerParameters:
     first_step: float = 1e-3    #: the step the rate limits assume before the first step [s]
     max_step: float = 1e-3      #: the largest communication step Phi holds for; beyond it Phi h / max_step [s]
     k_I: tuple = ()             #: per output, gain of the optional integral term [1/s]; 0 (or ()): the paper's law
+    #: per output, gain of the optional linear surface feedback u_i - k_lin,i S_i / b, inside the boundary
+    #: layer as outside it [1/s]; 0 (or ()): the paper's law (docs/derivation.md, section 17)
+    k_lin: tuple = ()
     #: 0: the derivatives y_i', ..., y_i^(r_i - 1) are supplied; 1: estimated from y_i by Levant differentiators
     measurement: int = 0
     #: per output, the differentiator's L >= sup |y_i^(r_i + e)| [units of y_i per s^(r_i + e)], e the extra order
@@ -133,8 +136,10 @@ class ControllerParameters:
             values = getattr(self, name)
             if len(values) != m or not all(v > 0 for v in values):
                 raise InvalidParameterError(f"{name} = {values!r} must hold {m} values > 0")
-        if self.k_I and (len(self.k_I) != m or not all(k >= 0 for k in self.k_I)):
-            raise InvalidParameterError(f"k_I = {self.k_I!r} must hold {m} values >= 0")
+        for name in ("k_I", "k_lin"):
+            values = getattr(self, name)
+            if values and (len(values) != m or not all(k >= 0 for k in values)):
+                raise InvalidParameterError(f"{name} = {values!r} must hold {m} values >= 0")
         dimension = len(self.network_centre)
         for name in ("f_nodes", "mu_nodes", "network_scale"):
             values = getattr(self, name)

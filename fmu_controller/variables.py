@@ -154,6 +154,9 @@ def controller_table(description):
                           "k_f": ("1/s2", f"Adaptation gain of f^a of the {o.name} channel (> 0)"),
                           "k_I": ("1/s", f"Gain of the optional integral term of the {o.name} surface, sigma = S + "
                                          f"k_I int S dt (0: the paper's law)"),
+                          "k_lin": ("1/s", f"Gain of the optional linear feedback on the {o.name} surface, "
+                                           f"{o.name}'s command - k_lin S / b inside the boundary layer "
+                                           f"as outside it (0: the paper's law)"),
                           "L": (per_second(o.unit, o.relative_degree + extra), f"Lipschitz constant L >= sup "
                                 f"|{o.name}^({o.relative_degree + extra})| of the {o.name} differentiator (order "
                                 f"{o.relative_degree - 1 + extra} on {o.name} with measurement = 1, "

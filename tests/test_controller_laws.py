@@ -162,6 +162,27 @@ def test_control_effort_formula():
     assert not any(known_model_control(np.zeros(2), f_a, v, np.eye(2), 1.0))
 
 
+@pytest.mark.parametrize("size", [0.1, 10.0])  # ||S|| in units of Phi: inside the boundary layer and outside it
+def test_the_linear_feedback_adds_minus_k_lin_S_over_b_inside_the_layer_as_outside(size):
+    """Section 17: the command with k_lin is the paper's minus k_lin,i S_i / b, whatever ||S|| / Phi, and
+    k_lin = 0 is the paper's command bit for bit."""
+    k_lin = (0.3, 1.7)
+    paper = AdaptiveSlidingController(coupled_masses_params(Phi=1.0))
+    linear = AdaptiveSlidingController(coupled_masses_params(Phi=1.0, k_lin=k_lin))
+    off = AdaptiveSlidingController(coupled_masses_params(Phi=1.0, k_lin=(0.0, 0.0)))
+    outputs = [np.array([0.3, -0.2]), np.array([-0.1, 0.4])]
+    references = [np.zeros(3), np.zeros(3)]
+    base = paper.evaluate(outputs, references, np.zeros(4))
+    scale = size / base.S_norm  # the errors scaled: S scales with them (the surfaces are linear in e)
+    outputs = [scale * y for y in outputs]
+    ours, theirs = (c.evaluate(outputs, references, np.zeros(4)) for c in (linear, paper))
+    assert (ours.S_norm < 1.0) == (size < 1.0)
+    b = linear.params.b
+    np.testing.assert_allclose(np.subtract(ours.u, theirs.u), [-k * s / b for k, s in zip(k_lin, theirs.S)],
+                               rtol=1e-12)
+    assert off.evaluate(outputs, references, np.zeros(4)).u == theirs.u
+
+
 def test_gaussian_basis_is_the_seeds_form():
     basis = GaussianBasis(nodes=(3, 2), width=0.7, centre=(10.0, -1.0), scale=(2.0, 0.5))
     assert basis.size == 6
@@ -187,6 +208,8 @@ def test_gaussian_basis_is_the_seeds_form():
     (dict(mu_width=math.nan), "mu_width = nan is not finite"),
     (dict(hysteresis_initial=0), "hysteresis_initial = 0 must be +1 or -1"),
     (dict(k_I=(0.5, -0.1)), "k_I = (0.5, -0.1) must hold 2 values >= 0"),
+    (dict(k_lin=(0.5, -0.1)), "k_lin = (0.5, -0.1) must hold 2 values >= 0"),
+    (dict(k_lin=(0.5,)), "k_lin = (0.5,) must hold 2 values >= 0"),
     (dict(command_min=(0.0, 0.0)), "command_min and command_max must be given together (or neither: no range)"),
     (dict(command_min=(0.0, 1.0), command_max=(1.0, 1.0)),
      "command_min = (0.0, 1.0) must be below command_max = (1.0, 1.0)"),

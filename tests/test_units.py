@@ -124,6 +124,8 @@ def _controller_expected():
                     first_step=TIME, max_step=TIME)
     for n in y:  # sigma_i = S_i + k_I,i int S_i dt (section 11): k_I per second
         expected[f"k_I_{n}"] = per_time(ONE)
+        # u_i - k_lin,i S_i / b (section 17): k_lin S_i in f_i's unit, as k_PD ||S||
+        expected[f"k_lin_{n}"] = times(f[n], power(S[n], -1))
         # the differentiator of order r - 1 + 1 (winged_cone.toml): L bounds y^(r + 1) (section 12)
         expected[f"L_{n}"] = per_time(f[n], winged_cone().design["differentiator_extra_order"])
         # y^(k+1) = y^(k) + ... + kappa h (y - y^) (section 12), p of (d/dt + a)^r p = 0 (section 15): per second

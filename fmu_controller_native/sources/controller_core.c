@@ -129,9 +129,9 @@ typedef struct {
 
 struct ctrl_core {
     /* design */
-    int m, dim, sum_r, integrating, has_range, has_rate, has_transform;
+    int m, dim, sum_r, integrating, linear, has_range, has_rate, has_transform;
     int *r, *f_nodes, *mu_nodes, *centre_at_start, *centre_reference;
-    double *lambda, *k_f, *k_I, *lipschitz, *cmin, *cmax, *crate, *transform, *nominal_centre, *scale, *weights;
+    double *lambda, *k_f, *k_I, *k_lin, *lipschitz, *cmin, *cmax, *crate, *transform, *nominal_centre, *scale, *weights;
     int *weight_at;      /* per output, where its surface weights start in weights (r_i each) */
     int *measured_at;    /* per output, where its measurements start in the flat input (and in errors) */
     int *reference_at;
@@ -343,7 +343,8 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
         {"command_min", p->command_min, p->outputs}, {"command_max", p->command_max, p->outputs},
         {"command_rate", p->command_rate, p->outputs},
         {"command_transform", p->command_transform, p->outputs * p->outputs}, {"first_step", &p->first_step, 0},
-        {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"lipschitz", p->lipschitz, p->outputs},
+        {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"k_lin", p->k_lin, p->outputs},
+        {"lipschitz", p->lipschitz, p->outputs},
         {"layer_gain", &p->layer_gain, 0},
         {"output_filter", p->output_filter, p->outputs}, {"output_lead", p->output_lead, p->outputs},
         {"blend_rate", p->blend_rate, p->outputs},
@@ -398,12 +399,15 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
                 REFUSE(" must hold %d values > 0", m);
             }
     }
-    for (k = 0; p->k_I && k < m; k++)
-        if (!(p->k_I[k] >= 0)) {
-            put(&w, "k_I = ");
-            put_reals(&w, p->k_I, m);
-            REFUSE(" must hold %d values >= 0", m);
-        }
+    for (j = 0; j < 2; j++) {
+        const double *values = j ? p->k_lin : p->k_I;
+        for (k = 0; values && k < m; k++)
+            if (!(values[k] >= 0)) {
+                put(&w, "%s = ", j ? "k_lin" : "k_I");
+                put_reals(&w, values, m);
+                REFUSE(" must hold %d values >= 0", m);
+            }
+    }
     for (j = 0; j < 2; j++) {
         const int *nodes = j ? p->mu_nodes : p->f_nodes;
         for (k = 0; k < p->dimension; k++)
@@ -570,7 +574,7 @@ static void copy_reals(double *to, const double *from, int n, double otherwise) 
 void ctrl_free(ctrl_core *c) {
     if (!c) return;
     free(c->r); free(c->f_nodes); free(c->mu_nodes); free(c->centre_at_start); free(c->centre_reference);
-    free(c->lambda); free(c->k_f); free(c->k_I); free(c->lipschitz); free(c->kappa); free(c->lead); free(c->filtered); free(c->blend_rate); free(c->blend); free(c->blended); free(c->blend_now);
+    free(c->lambda); free(c->k_f); free(c->k_I); free(c->k_lin); free(c->lipschitz); free(c->kappa); free(c->lead); free(c->filtered); free(c->blend_rate); free(c->blend); free(c->blended); free(c->blend_now);
     free(c->raw); free(c->cmin); free(c->cmax);
     free(c->crate); free(c->transform); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
     free(c->measured_at); free(c->reference_at); free(c->n_measured); free(c->f.centres); free(c->mu.centres);
@@ -676,6 +680,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->lambda = reals((size_t)m);
     c->k_f = reals((size_t)m);
     c->k_I = reals((size_t)m);
+    c->k_lin = reals((size_t)m);
     c->lipschitz = reals((size_t)m);
     c->kappa = reals((size_t)m);
     c->lead = reals((size_t)m);
@@ -688,13 +693,14 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->nominal_centre = reals((size_t)dim);
     c->scale = reals((size_t)dim);
     c->weights = reals((size_t)sum_w);
-    if (!c->lambda || !c->k_f || !c->k_I || !c->lipschitz || !c->kappa || !c->lead || !c->blend_rate || !c->filtered || !c->cmin || !c->cmax
+    if (!c->lambda || !c->k_f || !c->k_I || !c->k_lin || !c->lipschitz || !c->kappa || !c->lead || !c->blend_rate || !c->filtered || !c->cmin || !c->cmax
         || !c->crate || !c->transform
         || !c->nominal_centre || !c->scale || !c->weights)
         goto out_of_memory;
     copy_reals(c->lambda, p->bandwidths, m, 0.0);
     copy_reals(c->k_f, p->k_f, m, 0.0);
     copy_reals(c->k_I, p->k_I, m, 0.0);
+    copy_reals(c->k_lin, p->k_lin, m, 0.0);
     copy_reals(c->lipschitz, p->lipschitz, m, 0.0);
     copy_reals(c->kappa, p->output_filter, m, 0.0);
     copy_reals(c->lead, p->output_lead, m, 0.0);
@@ -716,6 +722,9 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->integrating = 0;
     for (k = 0; k < m; k++)
         if (c->k_I[k] != 0.0) c->integrating = 1;  /* any(k_I) */
+    c->linear = 0;
+    for (k = 0; k < m; k++)
+        if (c->k_lin[k] != 0.0) c->linear = 1;  /* any(k_lin) */
     c->has_range = p->command_min != NULL;
     c->has_rate = p->command_rate != NULL;
     c->has_transform = p->command_transform != NULL;
@@ -1063,6 +1072,8 @@ int ctrl_law(ctrl_core *c) {
     /* control: u = u_bar S_1, S_1 = S / max(||S||, Phi) */
     scale = c->lS_norm > c->Phi ? c->lS_norm : c->Phi;
     for (k = 0; k < m; k++) c->u_law[k] = c->u_bar * (c->lS[k] / scale);
+    if (c->linear)  /* control_law.linear_feedback: u_i - k_lin,i S_i / b (section 17) */
+        for (k = 0; k < m; k++) c->u_law[k] = c->u_law[k] - c->k_lin[k] * c->lS[k] / c->b;
     if (c->has_transform) {  /* u = T w, each row correctly rounded (reductions.matvec) */
         memcpy(c->w, c->u_law, sizeof(double) * (size_t)m);
         for (k = 0; k < m; k++) c->u_law[k] = dot(c->transform + (size_t)k * (size_t)m, c->w, m);

@@ -47,6 +47,7 @@ typedef struct {
     const double *command_transform;  /* m x m row by row, u_j = sum_i T[j m + i] w_i; or NULL */
     double first_step, max_step;      /* [s] */
     const double *k_I;                /* m, or NULL */
+    const double *k_lin;              /* m, or NULL: the linear feedback u_i - k_lin,i S_i / b [1/s] */
     int measurement;                  /* 0: derivatives supplied; 1: estimated; 2: the highest estimated */
     const double *lipschitz;          /* m, or NULL */
     int differentiator_extra_order;   /* 0 or 1 */
