@@ -32,6 +32,10 @@ FMUS = ["HypersonicPlant.fmu", "AdaptiveSlidingController.fmu", "ReferenceGenera
 ALL_NATIVE = ["ReferenceGeneratorNative.fmu", "AdaptiveSlidingControllerNative.fmu", NATIVE]
 #: the all-native loop against the pythonfmu loop in our master (tests/test_native_system.py's bound)
 LOOP_AGREEMENT = 1e-12
+#: how far our Gauss-Seidel run's altitude must be from our Jacobi run's over the 2 s [ft] for a match with the
+#: Jacobi run to say which ordering a host used: a hundred times the 5e-7 ft of Ecos' six decimals (measured:
+#: 8.8e-5 ft)
+ORDERING_SHOWS = 5e-5
 
 
 def _run_both_orders(system):
@@ -69,7 +73,7 @@ def _check_jacobi_match(times, theirs, ours, relative=0.0):
     """Equal to our Jacobi run, to ``relative`` times each signal's largest magnitude (0: to the bit)."""
     jacobi = hosts.differences(times, theirs, ours["jacobi"])
     assert all(d <= relative * abs(ours["jacobi"][s]).max() for s, d in jacobi.items()), jacobi
-    assert hosts.differences(times, theirs, ours["gauss-seidel"])["plant.h"] > 1e-4  # the ordering shows
+    assert hosts.differences(times, theirs, ours["gauss-seidel"])["plant.h"] > ORDERING_SHOWS
     assert len(times) == round(STOP / hosts.SAMPLE) and times[-1] == pytest.approx(STOP)
 
 
@@ -197,7 +201,7 @@ def _check_six_decimals(times, theirs, ours):
     """Equal to our Jacobi run to the 6 decimals of Ecos' CSV, for the four signals, every 0.1 s."""
     assert set(theirs) == set(hosts.SIGNALS)
     assert all(d <= 5e-7 for d in hosts.differences(times, theirs, ours["jacobi"]).values())
-    assert hosts.differences(times, theirs, ours["gauss-seidel"])["plant.h"] > 1e-4  # the ordering shows
+    assert hosts.differences(times, theirs, ours["gauss-seidel"])["plant.h"] > ORDERING_SHOWS
     assert len(times) == round(STOP / hosts.SAMPLE) and times[-1] == pytest.approx(STOP)
 
 
