@@ -80,14 +80,14 @@ def test_a_step_beyond_full_thrust_asks_its_multiple_of_full_thrust():
 
 def test_a_sine_asking_less_than_the_protection_flies_and_one_asking_more_is_held():
     """The +-300 ft sine at Mach 10 / 110,000 ft asks 9.49 deg, under the protection's 9.6: the default law
-    flies it within the spec (0.710 ft/s, 0.156 ft, alpha at most 9.495 deg: the asked 9.49 and what the
+    flies it within the spec (0.887 ft/s, 0.178 ft, alpha at most 9.497 deg: the asked 9.49 and what the
     elevator's transients add). At 9.3 deg, under what it asks, the protection holds alpha (9.33 deg) and
     trades the altitude error for it (3.2 ft through the FMUs, the same bits)."""
     s = _maneuver(10.0, 110_000.0, altitude_amplitude=300.0, velocity_step=0.0)
     _, alpha, _, _ = asked(s, 60.0)
     assert np.degrees(alpha.max()) == pytest.approx(9.49, abs=0.005)
     assert alpha.max() < s.controller.protection_limit
-    for limit, V_error, h_error, flown in ((s.controller.protection_limit, 0.710, 0.156, 9.495),
+    for limit, V_error, h_error, flown in ((s.controller.protection_limit, 0.887, 0.178, 9.497),
                                            (np.radians(9.3), None, 3.2, 9.33)):
         run = direct.run(replace(s, controller=replace(s.controller, protection_limit=limit)))
         t = np.asarray(run["time"])

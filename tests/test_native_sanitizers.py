@@ -91,11 +91,11 @@ def test_the_native_loop_and_100_instantiate_free_cycles_are_clean(sanitized):
 
         def value(model, name):
             return wired[f"{list(libraries).index(model)}:{libraries[model][2][name]}"]
-        # at 10 s: V 0.438 ft/s and h -8.886 ft off their commands, as our master's Jacobi run of the same loop
+        # at 10 s: V 0.439 ft/s and h -8.870 ft off their commands, as our master's Jacobi run of the same loop
         # (the blend's p_h, which decays as t^3 e^(-0.7 t): the spec judges h from 25 s on)
         V_off = value("HypersonicPlantNative", "V_measured") - value("ReferenceGeneratorNative", "V_d")
         h_off = value("HypersonicPlantNative", "h_measured") - value("ReferenceGeneratorNative", "h_d")
-        assert (V_off, h_off) == pytest.approx((0.4384, -8.8863), rel=1e-3)
+        assert (V_off, h_off) == pytest.approx((0.4389, -8.8698), rel=1e-3)
 
 
 def test_a_leaked_fmu_state_is_reported(sanitized):

@@ -18,17 +18,21 @@ from .direct import run
 from .metrics import CHATTER_LIMIT, is_clean, meets_spec, of_cosimulation, of_direct
 from .scenario import Scenario
 
-#: The paper's law: the default's options off (the integral term, the complementary filters, the blend, the
-#: protection, the centres on the references; docs/fmus/controller.md, "What the default law changes")
-PAPERS_LAW = {"k_I": (0.0, 0.0), "Phi": 10.0, "output_filter": (0.0, 0.0), "blend_rate": (0.0, 0.0),
-              "protection_gain": 0.0, "centre_reference": (0,) * len(winged_cone().network_inputs)}
+#: The paper's law: the default's options off (the integral term, the linear feedback, the complementary filters,
+#: the blend, the protection, the centres on the references; docs/fmus/controller.md, "What the default law changes")
+PAPERS_LAW = {"k_I": (0.0, 0.0), "k_lin": (0.0, 0.0), "Phi": 10.0, "output_filter": (0.0, 0.0),
+              "blend_rate": (0.0, 0.0), "protection_gain": 0.0,
+              "centre_reference": (0,) * len(winged_cone().network_inputs)}
 #: Output feedback (section 12): only V and h measured, with a stronger integral term and the boundary layer kept
-#: below the differentiators' bandwidth (layer_gain: what removes the mode's instability)
-OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (2.0, 2.0), "Phi": 30.0, "layer_gain": 25000.0}
+#: below the differentiators' bandwidth (layer_gain: what removes the mode's instability); no linear feedback on
+#: S (section 17: it passes the estimates' noise to the elevator at every size of S)
+OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (2.0, 2.0), "k_lin": (0.0, 0.0), "Phi": 30.0, "layer_gain": 25000.0}
 #: The navigation measurement mode (section 12): V, V', h, h', h'' measured, V'' and h''' estimated by Levant
 #: differentiators of V' and h''; the boundary layer kept below their bandwidth (layer_gain: as wide as the
-#: estimates' noise asks, narrow without it) and the stronger integral term that takes up the layer's offset
-NAVIGATION_MEASUREMENT = {"measurement": 2, "Phi": 30.0, "k_I": (2.0, 2.0), "layer_gain": 12000.0}
+#: estimates' noise asks, narrow without it) and the stronger integral term that takes up the layer's offset; no
+#: linear feedback on S (as OUTPUT_FEEDBACK)
+NAVIGATION_MEASUREMENT = {"measurement": 2, "Phi": 30.0, "k_I": (2.0, 2.0), "k_lin": (0.0, 0.0),
+                          "layer_gain": 12000.0}
 #: Sensor noise the README reports: standard deviations per 1 ms sample (section 12)
 SENSOR_NOISE = Sensors(noise=(0.05, 0.1, 0.0, 0.0, 0.0), seed=1)
 
