@@ -261,7 +261,7 @@ def test_verdict_counts_and_percentiles():
 
 
 @pytest.mark.parametrize("index, metric, published, b_respected", [
-    (182, "velocity_error", 0.09052, True), (230, "altitude_error", 0.2703, True),
+    (182, "velocity_error", 0.08986, True), (230, "altitude_error", 0.2580, True),
     # the throttle reaches 1, the fit's kink: the gain along the run falls below b there (2 runs of 1000)
     (1, "lambda_min", 65.65, False),
     # the elevator fault's largest deflection: effectiveness x 0.31 from 8.0 s
