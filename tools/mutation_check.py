@@ -22,6 +22,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PYTHON = sys.executable
 DERIVE = (PYTHON, "-m", "hypersonic_cosim.builder.derive")
 LOOP = ("make", "--silent", "loop")  # the master's compiled loop rebuilt (hypersonic_cosim/master/stepping.pyx)
+#: the SSP parameter sets written again from the variable tables: a default's change reaches the systems' runs
+PARAMETER_SETS = (PYTHON, "-m", "hypersonic_cosim.builder.parameter_sets")
 
 
 class Mutant(NamedTuple):
@@ -119,6 +121,14 @@ MUTANTS = (
     Mutant("networks keep the nominal centre (centre_at_start ignored)", "fmu_controller/controller.py",
            "flags = self.params.centre_at_start or (0,) * len(self.network_centre)",
            "flags = (0,) * len(self.network_centre)", ("tests/test_controller_limits.py",)),
+    Mutant("linear feedback on S of the wrong sign", "fmu_controller/control_law.py",
+           "return tuple(w - k * s / b for w, k, s in zip(u, k_lin, S))",
+           "return tuple(w + k * s / b for w, k, s in zip(u, k_lin, S))", ("tests/test_controller_laws.py",)),
+    Mutant("C linear feedback over mu_initial instead of b", "fmu_controller_native/sources/controller_core.c",
+           "c->k_lin[k] * c->lS[k] / c->b;", "c->k_lin[k] * c->lS[k] / c->mu_initial;",
+           ("tests/test_controller_native_core.py",)),
+    Mutant("altitude's linear feedback 0.6 -> 0.66 1/s", "fmu_controller/descriptions/winged_cone.toml",
+           "k_lin = [0.0, 0.6] ", "k_lin = [0.0, 0.66] ", ("tests/test_field_cases.py",), PARAMETER_SETS),
     Mutant("boundary layer Phi 14 -> 15", "fmu_controller/descriptions/winged_cone.toml", "Phi = 14.0 ",
            "Phi = 15.0 ", ("tests/test_paper_scenario_direct.py",)),
     Mutant("protection gain 2e4 -> 2.2e4", "fmu_controller/descriptions/winged_cone.toml", "gain = 2.0e4 ",
