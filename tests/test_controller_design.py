@@ -41,15 +41,21 @@ def _smallest_over_the_workspace(vehicle, point):
     return smallest
 
 
-def test_b_is_below_the_plants_gain_over_the_envelope():
-    vehicle, params = VehicleParameters(), winged_cone().parameters()
-    smallest = {}
+def _trims(vehicle):
+    """{(Mach, altitude [ft]): the trim} at every condition of the envelope grid that trims (11: not Mach 10 at
+    120,000 ft)."""
+    trims = {}
     for mach, altitude in itertools.product(MACHS, ALTITUDES):
         try:
-            point = trim(vehicle, mach, altitude)
+            trims[mach, altitude] = trim(vehicle, mach, altitude)
         except PlantError:
             continue
-        smallest[mach, altitude] = _smallest_over_the_workspace(vehicle, point)
+    return trims
+
+
+def test_b_is_below_the_plants_gain_over_the_envelope():
+    vehicle, params = VehicleParameters(), winged_cone().parameters()
+    smallest = {where: _smallest_over_the_workspace(vehicle, point) for where, point in _trims(vehicle).items()}
     assert len(smallest) == 11
     lowest = min(smallest.values())
     assert lowest == pytest.approx(SMALLEST, rel=1e-3) and min(smallest, key=smallest.get) == (12.0, 120_000.0)
@@ -64,3 +70,21 @@ def test_above_stoichiometric_the_gain_falls_below_b():
     below, above = list(point.state), list(point.state)
     below[5], above[5] = 0.99, 1.0
     assert _lambda_min(vehicle, below) > params.b > _lambda_min(vehicle, above)
+
+
+def test_the_linear_feedback_keeps_the_lyapunov_derivative_negative_at_every_trimmed_condition():
+    """Section 17: with K = diag(k_lin) the PD terms give V' its -S^T (k_PD I + (B K + K B^T) / (2 b)) S; from
+    the winged cone's input-output form at trim, that matrix's smallest eigenvalue is at least 0.985 1/s at the
+    default k_lin at every condition that trims, and it is positive definite up to k_lin,h = 39 1/s (not at 40:
+    Mach 10 / 100,000 ft's B_12 = -147 against B_22 = 1,063 ft/s4 per rad)."""
+    vehicle, p = VehicleParameters(), winged_cone().parameters()
+    assert p.k_lin == (0.0, 0.6)
+    gains = [np.array(input_output_form(np.array(point.state), vehicle)[1]) for point in _trims(vehicle).values()]
+    assert len(gains) == 11
+
+    def smallest(k_lin):
+        matrices = [p.k_pd * np.eye(2) + (B @ np.diag(k_lin) + (B @ np.diag(k_lin)).T) / (2.0 * p.b) for B in gains]
+        return min(np.linalg.eigvalsh(M).min() for M in matrices)
+
+    assert smallest(p.k_lin) == pytest.approx(0.985, abs=5e-4)
+    assert smallest((0.0, 39.0)) > 0.0 > smallest((0.0, 40.0))

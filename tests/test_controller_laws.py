@@ -183,37 +183,6 @@ def test_the_linear_feedback_adds_minus_k_lin_S_over_b_inside_the_layer_as_outsi
     assert off.evaluate(outputs, references, np.zeros(4)).u == theirs.u
 
 
-def test_the_linear_feedback_keeps_the_lyapunov_derivative_negative_at_every_trimmed_condition():
-    """Section 17: with K = diag(k_lin) the PD terms give V' its -S^T (k_PD I + (B K + K B^T) / (2 b)) S; from
-    the winged cone's input-output form at trim, that matrix's smallest eigenvalue is at least 0.985 1/s at the
-    default k_lin at every condition that trims, and it is positive definite up to k_lin,h = 39 1/s (not at 40:
-    Mach 10 / 100,000 ft's B_12 = -147 against B_22 = 1,063 ft/s4 per rad)."""
-    from hypersonic_cosim.closed_loop.envelope import ALTITUDES, MACHS
-    from hypersonic_cosim.closed_loop.scenario import Scenario
-    from hypersonic_cosim.fmu_plant.derivatives import input_output_form
-    from hypersonic_cosim.fmu_plant.errors import PlantError
-    from hypersonic_cosim.fmu_plant.trim import trim
-    p, vehicle = winged_cone().parameters(), Scenario().vehicle
-    assert p.k_lin == (0.0, 0.6)
-
-    def smallest(B, k_lin):
-        BK = B @ np.diag(k_lin)
-        return np.linalg.eigvalsh(p.k_pd * np.eye(2) + (BK + BK.T) / (2.0 * p.b)).min()
-
-    gains = []
-    for mach in MACHS:
-        for altitude in ALTITUDES:
-            try:
-                point = trim(vehicle, mach, altitude)
-            except PlantError:  # Mach 10 at 120,000 ft
-                continue
-            gains.append(input_output_form(np.array(point.state), vehicle)[1])
-    assert len(gains) == 11
-    assert min(smallest(B, p.k_lin) for B in gains) == pytest.approx(0.985, abs=5e-4)
-    assert min(smallest(B, (0.0, 39.0)) for B in gains) > 0.0
-    assert min(smallest(B, (0.0, 40.0)) for B in gains) < 0.0
-
-
 def test_gaussian_basis_is_the_seeds_form():
     basis = GaussianBasis(nodes=(3, 2), width=0.7, centre=(10.0, -1.0), scale=(2.0, 0.5))
     assert basis.size == 6
