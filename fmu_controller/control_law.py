@@ -4,7 +4,8 @@
     u_bar = -[S_e^T (f^a + v) + k_PD ||S|| + sigma_v ||v|| + sigma_f ||f^a||] / mu^c   (4.5)
     mu^c  = mu^a + delta_mu sgn_h(mu^a),   |mu^c| >= delta_mu / 2 > 0
 
-With the option of section 17 a linear feedback on S, u - diag(k_lin) S / b, joins it.
+With the option of section 17 a linear feedback on S, u - diag(k_lin) S / b, joins it; with the option of
+section 18 a linear feedback inside the boundary layer alone, u - diag(k_layer) k_PD (1 - ||S|| / Phi) S~ / mu^c.
 
 Four constituents: the switching law delta_mu sgn_h(mu^a) in the denominator,
 the PD term k_PD S, the time-varying sliding terms sigma_v ||v|| S_1 and
@@ -37,6 +38,17 @@ def linear_feedback(u, S, k_lin, b):
     where the paper's PD term k_PD ||S|| S / Phi falls with ||S||^2; b, Assumption 1's lower bound of mu,
     makes k_lin,i the least rate it adds to S_i."""
     return tuple(w - k * s / b for w, k, s in zip(u, k_lin, S))
+
+
+def layer_feedback(u, S_filtered, S_norm, Phi, k_layer, k_pd, mu_c):
+    """u_i - k_layer,i k_PD (1 - ||S|| / Phi) S~_i / mu^c inside the boundary layer, u outside it
+    (docs/derivation.md, section 18): the paper's PD term is k_PD ||S|| S / (Phi mu^c) there, quadratic in S;
+    this one is linear in the filtered surfaces S~ at small S and falls to 0 at the layer's edge, so that outside
+    the layer the law is the paper's."""
+    if S_norm >= Phi:
+        return u
+    weight = k_pd * (1.0 - S_norm / Phi) / mu_c
+    return tuple(w - k * weight * s for w, k, s in zip(u, k_layer, S_filtered))
 
 
 def known_model_control(S, f, v, B, k_pd):

@@ -21,7 +21,14 @@ from operator import sub, truediv
 from typing import NamedTuple
 
 from .adaptation import f_weight_factor, mu_weight_factor, weight_rates
-from .control_law import compensated_gain, control, control_effort, known_model_control, linear_feedback
+from .control_law import (
+    compensated_gain,
+    control,
+    control_effort,
+    known_model_control,
+    layer_feedback,
+    linear_feedback,
+)
 from .differentiator import Differentiator
 from .errors import InvalidInputError
 from .network import GaussianBasis
@@ -77,6 +84,8 @@ class Signals(NamedTuple):
     u_law: tuple           #: the law's command before the actuators' limits (T w with a command transform)
     limited: bool          #: whether a limit changed it (the weights then stay: anti-windup)
     law_terms: InputTerms  #: the surfaces and known terms the law used (with the integral term, if any)
+    #: the law's surfaces through the in-layer feedback's low-pass, S~ (section 18); () without that feedback
+    S_filtered: tuple = ()
 
 
 def _check_finite(name, values):
@@ -103,6 +112,9 @@ class AdaptiveSlidingController:
         self.integral = (0.0,) * p.outputs  #: the integral of each surface [units of S times s]
         self._integrating = any(p.k_I)
         self._linear = any(p.k_lin)
+        self._in_layer = any(p.k_layer)
+        #: S~, the law's surfaces through the in-layer feedback's low-pass at the last committed step; None before
+        self.layer_filtered = None
         self.previous_command = None  #: the last command (or the actuators' positions at the start), or None
         self.last_step = p.first_step  #: the communication step the rate limits assume [s]
         self._channels = tuple(zip(range(p.outputs), p.relative_degrees, p.bandwidths))
@@ -292,11 +304,24 @@ class AdaptiveSlidingController:
         u_law = control(u_bar, terms.S, self.Phi, terms.S_norm)
         if self._linear:  # beyond the paper: a feedback on S linear inside the layer too (section 17)
             u_law = linear_feedback(u_law, terms.S, p.k_lin, p.b)
+        S_filtered = ()
+        if self._in_layer:  # beyond the paper: a feedback linear in the layer alone (section 18)
+            S_filtered = self._layer_filtered(terms.S)
+            u_law = layer_feedback(u_law, S_filtered, terms.S_norm, self.Phi, p.k_layer, p.k_pd, mu_c)
         if self._transform:  # u = T w: the law sees T^T f + (T^T B T) w (docs/derivation.md, section 13)
             u_law = matvec(self._transform, u_law)
         u = self.limited(u_law)
         return Signals(u, terms.S, terms.S_norm, terms.v, terms.errors, f_a, mu_a, mu_c, sign, u_bar, rho, terms.g_f,
-                       terms.g_mu, plain, u_law, u != u_law, terms)
+                       terms.g_mu, plain, u_law, u != u_law, terms, S_filtered)
+
+    def _layer_filtered(self, S):
+        """S~ at these surfaces: S~_k = S~_(k-1) + h / (T + h) (S_k - S~_(k-1)) over the last step h (a backward
+        Euler step of T S~' = S - S~), S itself before the first step and at T = 0."""
+        previous = self.layer_filtered
+        if previous is None:
+            return S
+        a = self.last_step / (self.params.layer_filter + self.last_step)
+        return tuple(f + a * (s - f) for f, s in zip(previous, S))
 
     def limited(self, u_law):
         """The command within the actuators' range and, from the previous command, their rate (section 10)."""
@@ -371,6 +396,8 @@ class AdaptiveSlidingController:
         self.previous_excess = signals.terms.excess
         self.previous_protected = signals.terms.protected
         self.previous_command = signals.u
+        if self._in_layer:
+            self.layer_filtered = signals.S_filtered
         if self._widening:  # the innovation of the sample of t_k against the estimate carried to t_k
             decay = math.exp(-dt / INNOVATION_TIME)
             self.innovation = tuple(
@@ -450,7 +477,8 @@ class AdaptiveSlidingController:
                 "filtered": None if self.filtered is None else [list(y) for y in self.filtered],
                 "elapsed": self.elapsed,
                 "blend": None if self.blend is None else [list(c) for c in self.blend],
-                "previous_excess": self.previous_excess, "previous_protected": self.previous_protected}
+                "previous_excess": self.previous_excess, "previous_protected": self.previous_protected,
+                "layer_filtered": None if self.layer_filtered is None else list(self.layer_filtered)}
 
     def set_state(self, state):
         self._centre(state["centre"])
@@ -473,3 +501,5 @@ class AdaptiveSlidingController:
         excess = state["previous_excess"]
         self.previous_excess = None if excess is None else float(excess)
         self.previous_protected = float(state["previous_protected"])
+        filtered = state["layer_filtered"]
+        self.layer_filtered = None if filtered is None else tuple(float(s) for s in filtered)

@@ -23,16 +23,17 @@ from .parameters import ControllerParameters
 
 DESCRIPTIONS = Path(__file__).resolve().parent / "descriptions"
 #: [design] keys that take one value per output
-PER_OUTPUT = {"lambda": "bandwidths", "k_f": "k_f", "k_I": "k_I", "k_lin": "k_lin", "L": "lipschitz",
-              "filter_crossover": "output_filter", "sensor_lead": "output_lead", "blend_rate": "blend_rate"}
+PER_OUTPUT = {"lambda": "bandwidths", "k_f": "k_f", "k_I": "k_I", "k_lin": "k_lin", "k_layer": "k_layer",
+              "L": "lipschitz", "filter_crossover": "output_filter", "sensor_lead": "output_lead",
+              "blend_rate": "blend_rate"}
 #: [design] keys that may be left out, and their defaults (per output for the per-output keys); L = 0: not set
-OPTIONAL_DESIGN = {"k_I": 0.0, "k_lin": 0.0, "L": 0.0, "filter_crossover": 0.0, "sensor_lead": 0.0, "blend_rate": 0.0,
-                   "first_step": 1e-3, "max_step": 1e-3, "measurement": 0, "differentiator_extra_order": 0,
-                   "layer_gain": 0.0}
+OPTIONAL_DESIGN = {"k_I": 0.0, "k_lin": 0.0, "k_layer": 0.0, "L": 0.0, "filter_crossover": 0.0, "sensor_lead": 0.0,
+                   "blend_rate": 0.0, "first_step": 1e-3, "max_step": 1e-3, "measurement": 0,
+                   "differentiator_extra_order": 0, "layer_gain": 0.0, "layer_filter": 0.0}
 #: [design] keys that take one number
 SCALARS = ("k_pd", "sigma_v", "sigma_f", "sigma_mu", "delta_mu", "Delta", "b", "eps_mu", "Phi", "k_mu",
            "mu_initial", "f_width", "mu_width", "hysteresis_initial", "first_step", "max_step", "measurement",
-           "differentiator_extra_order", "layer_gain")
+           "differentiator_extra_order", "layer_gain", "layer_filter")
 #: the highest relative degree an output may have: its reference's derivatives up to r are inputs, each
 #: described by an ordinal (fmu_controller.variables), and the surface is a polynomial of degree r - 1
 #: (100000 built tables of millions of variables: out of memory)

@@ -21,7 +21,8 @@ MAX_TRANSFORM_CONDITION = 1e8
 
 # which fields must be > 0 and which may be 0 (a modification switched off)
 _POSITIVE = ("k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width")
-_NON_NEGATIVE = ("sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu", "protection_lead", "layer_gain")
+_NON_NEGATIVE = ("sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu", "protection_lead", "layer_gain",
+                 "layer_filter")
 #: the time constant of each differentiator's mean innovation |y - z_0| (layer_gain) [s]: far slower than the
 #: differentiators' step-to-step chatter, faster than the seconds a divergence takes to build
 INNOVATION_TIME = 1.0
@@ -73,6 +74,11 @@ class ControllerParameters:
     #: per output, gain of the optional linear surface feedback u_i - k_lin,i S_i / b, inside the boundary
     #: layer as outside it [1/s]; 0 (or ()): the paper's law (docs/derivation.md, section 17)
     k_lin: tuple = ()
+    #: per output, gain of the optional in-layer feedback, as a multiple of k_PD: inside the boundary layer
+    #: u_i - k_layer,i k_PD (1 - ||S|| / Phi) S~_i / mu^c, S~ the surfaces through a first-order low-pass of time
+    #: constant layer_filter; 0 at the layer's edge and outside it [1]; 0 (or ()): the paper's law (section 18)
+    k_layer: tuple = ()
+    layer_filter: float = 0.0   #: the in-layer feedback's low-pass time constant [s]; 0: S~ = S
     #: 0: the derivatives y_i', ..., y_i^(r_i - 1) are supplied; 1: estimated from y_i by Levant differentiators
     measurement: int = 0
     #: per output, the differentiator's L >= sup |y_i^(r_i + e)| [units of y_i per s^(r_i + e)], e the extra order
@@ -136,7 +142,7 @@ class ControllerParameters:
             values = getattr(self, name)
             if len(values) != m or not all(v > 0 for v in values):
                 raise InvalidParameterError(f"{name} = {values!r} must hold {m} values > 0")
-        for name in ("k_I", "k_lin"):
+        for name in ("k_I", "k_lin", "k_layer"):
             values = getattr(self, name)
             if values and (len(values) != m or not all(k >= 0 for k in values)):
                 raise InvalidParameterError(f"{name} = {values!r} must hold {m} values >= 0")

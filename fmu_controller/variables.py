@@ -157,6 +157,10 @@ def controller_table(description):
                           "k_lin": ("1/s", f"Gain of the optional linear feedback on the {o.name} surface, "
                                            f"{o.name}'s command - k_lin S / b inside the boundary layer "
                                            f"as outside it (0: the paper's law)"),
+                          "k_layer": ("1", f"Gain of the optional in-layer feedback on the {o.name} surface, as a "
+                                           f"multiple of k_PD: {o.name}'s command - k_layer k_PD (1 - ||S|| / Phi) "
+                                           f"S~ / mu^c inside the boundary layer, S~ the surface low-passed over "
+                                           f"layer_filter; 0 outside it (0: the paper's law)"),
                           "L": (per_second(o.unit, o.relative_degree + extra), f"Lipschitz constant L >= sup "
                                 f"|{o.name}^({o.relative_degree + extra})| of the {o.name} differentiator (order "
                                 f"{o.relative_degree - 1 + extra} on {o.name} with measurement = 1, "
@@ -189,6 +193,8 @@ def controller_table(description):
         ("layer_gain", per_second(s_unit, 1), "Gain-bandwidth G of the boundary layer with measurement >= 1: Phi "
          "is kept at least G / omega_i, omega_i = (L_i / e_i)^(1/(n_i + 1)) the bandwidth of each differentiator at "
          "its mean innovation e_i (0: Phi as designed)" + mixed),
+        ("layer_filter", "s", "Time constant of the first-order low-pass the in-layer feedback (k_layer) takes the "
+         "surfaces through (0: unfiltered)"),
         ("k_mu", k_mu_unit, "Adaptation gain of mu^a (> 0)" + k_mu_note),
         ("mu_initial", mu_unit, "Initial estimate of mu: the fixed offset of mu^a" + mu_note),
         ("f_width", "1", "Width sigma of the f networks' Gaussians, on the normalised input (> 0)"),

@@ -183,6 +183,55 @@ def test_the_linear_feedback_adds_minus_k_lin_S_over_b_inside_the_layer_as_outsi
     assert off.evaluate(outputs, references, np.zeros(4)).u == theirs.u
 
 
+@pytest.mark.parametrize("size", [0.1, 0.6, 1.0, 10.0])  # ||S|| in units of Phi: inside the layer, its edge, outside
+def test_the_in_layer_feedback_is_linear_inside_the_layer_and_zero_from_its_edge(size):
+    """Section 18, at the first evaluation (S~ = S): the command with k_layer is the paper's minus
+    k_layer,i k_PD (1 - ||S|| / Phi) S_i / mu^c inside the boundary layer and the paper's, bit for bit, from
+    its edge on; k_layer = 0 is the paper's command bit for bit."""
+    k_layer = (0.8, 2.5)
+    paper = AdaptiveSlidingController(coupled_masses_params(Phi=1.0))
+    in_layer = AdaptiveSlidingController(coupled_masses_params(Phi=1.0, k_layer=k_layer, layer_filter=0.05))
+    off = AdaptiveSlidingController(coupled_masses_params(Phi=1.0, k_layer=(0.0, 0.0), layer_filter=0.05))
+    outputs = [np.array([0.3, -0.2]), np.array([-0.1, 0.4])]
+    references = [np.zeros(3), np.zeros(3)]
+    base = paper.evaluate(outputs, references, np.zeros(4))
+    outputs = [size / base.S_norm * y for y in outputs]  # S scales with the errors
+    ours, theirs = (c.evaluate(outputs, references, np.zeros(4)) for c in (in_layer, paper))
+    p = in_layer.params
+    weight = max(0.0, 1.0 - theirs.S_norm / p.Phi) * p.k_pd / theirs.mu_c
+    np.testing.assert_allclose(np.subtract(ours.u, theirs.u), [-k * weight * s for k, s in zip(k_layer, theirs.S)],
+                               rtol=1e-12, atol=1e-15)
+    if size >= 1.0:
+        assert ours.u == theirs.u
+    assert off.evaluate(outputs, references, np.zeros(4)).u == theirs.u
+
+
+def test_the_in_layer_feedback_takes_the_surfaces_through_a_first_order_low_pass():
+    """Section 18: with the surfaces held, S~ approaches S as the backward Euler step of T S~' = S - S~,
+    S~_k = S + (S~_0 - S) (T / (T + h))^k, within O(h / T) of the exact exp(-t / T); it is saved and restored
+    with the state."""
+    T, h = 0.05, 1e-3
+    controller = AdaptiveSlidingController(coupled_masses_params(Phi=1.0, k_layer=(1.0, 1.0), layer_filter=T))
+    references = [np.zeros(3), np.zeros(3)]
+    small = [np.array([0.03, -0.02]), np.array([-0.01, 0.04])]
+    first = controller.evaluate(small, references, np.zeros(4))
+    assert first.S_filtered == first.S  # S itself before the first step
+    controller.advance(first, h, adapt=False)
+    held = [2.0 * y for y in small]  # S doubles and is then held
+    S0, S = np.array(first.S), np.array(controller.evaluate(held, references, np.zeros(4)).S)
+    for k in range(1, 101):
+        signals = controller.evaluate(held, references, np.zeros(4))
+        np.testing.assert_allclose(signals.S_filtered, S + (S0 - S) * (T / (T + h)) ** k, rtol=1e-12)
+        np.testing.assert_allclose(signals.S_filtered, S + (S0 - S) * math.exp(-k * h / T),
+                                   atol=2 * h / T * np.abs(S - S0).max())
+        controller.advance(signals, h, adapt=False)
+    saved = controller.get_state()
+    again = AdaptiveSlidingController(controller.params)
+    again.set_state(saved)
+    assert again.evaluate(held, references, np.zeros(4)).S_filtered \
+        == controller.evaluate(held, references, np.zeros(4)).S_filtered
+
+
 def test_gaussian_basis_is_the_seeds_form():
     basis = GaussianBasis(nodes=(3, 2), width=0.7, centre=(10.0, -1.0), scale=(2.0, 0.5))
     assert basis.size == 6
@@ -210,6 +259,8 @@ def test_gaussian_basis_is_the_seeds_form():
     (dict(k_I=(0.5, -0.1)), "k_I = (0.5, -0.1) must hold 2 values >= 0"),
     (dict(k_lin=(0.5, -0.1)), "k_lin = (0.5, -0.1) must hold 2 values >= 0"),
     (dict(k_lin=(0.5,)), "k_lin = (0.5,) must hold 2 values >= 0"),
+    (dict(k_layer=(0.5, -0.1)), "k_layer = (0.5, -0.1) must hold 2 values >= 0"),
+    (dict(layer_filter=-0.01), "layer_filter = -0.01 must be >= 0"),
     (dict(command_min=(0.0, 0.0)), "command_min and command_max must be given together (or neither: no range)"),
     (dict(command_min=(0.0, 1.0), command_max=(1.0, 1.0)),
      "command_min = (0.0, 1.0) must be below command_max = (1.0, 1.0)"),

@@ -216,6 +216,9 @@ def _flat_state(core):
     if core.params.protection_gain:
         excess = state["previous_excess"]
         flat += [float(excess is not None), excess if excess is not None else 0.0, state["previous_protected"]]
+    if core._in_layer:
+        filtered = state["layer_filtered"]
+        flat += [float(filtered is not None), *(filtered if filtered is not None else [0.0] * core.params.outputs)]
     return np.array(flat, dtype=float)
 
 
@@ -561,7 +564,8 @@ def test_the_header_carries_the_pythonfmu_controllers_interface(libraries):
 
 @pytest.mark.parametrize("settings", [
     dict(Phi=0.0), dict(k_pd=-1.0), dict(sigma_mu=-0.5), dict(k_f=(5.0, 0.0)), dict(k_I=(0.5, -0.1)),
-    dict(k_lin=(0.5, -0.1)), dict(k_lin=(0.5, math.nan)), dict(bandwidths=(2.5, math.nan)), dict(b=120.0),
+    dict(k_lin=(0.5, -0.1)), dict(k_lin=(0.5, math.nan)), dict(k_layer=(4.0, -0.1)), dict(layer_filter=-0.02),
+    dict(layer_filter=math.nan), dict(bandwidths=(2.5, math.nan)), dict(b=120.0),
     dict(f_nodes=(1, 1, 1, 1, 1, 0, 1)), dict(first_step=-1e-3),
     dict(hysteresis_initial=0), dict(measurement=3), dict(centre_at_start=(1, 0, 1, 0, 0, 0, 2)),
     dict(centre_reference=(1, 0, 3, 0, 0, 0, 0)), dict(output_filter=(0.3, -0.1)), dict(output_filter=(0.3, math.inf)),

@@ -116,7 +116,7 @@ def _controller_expected():
                     k_pd=times(f_unit, power(S_unit, -1)), sigma_v=ONE, sigma_f=ONE, sigma_mu=ONE,
                     delta_mu=mu, Delta=mu, b=mu, eps_mu=mu, mu_initial=mu, Phi=S_unit,
                     # Phi >= G / omega, omega a bandwidth (section 12): G in Phi's unit per second
-                    layer_gain=per_time(S_unit),
+                    layer_gain=per_time(S_unit), layer_filter=TIME,
                     k_mu=ONE, f_width=ONE, mu_width=ONE, hysteresis_initial=ONE,
                     # the actuators' limits in the commands' units, their rates per second
                     beta_c_min=ONE, beta_c_max=ONE, beta_c_rate_limit=per_time(ONE), delta_e_min=ANGLE,
@@ -126,6 +126,8 @@ def _controller_expected():
         expected[f"k_I_{n}"] = per_time(ONE)
         # u_i - k_lin,i S_i / b (section 17): k_lin S_i in f_i's unit, as k_PD ||S||
         expected[f"k_lin_{n}"] = times(f[n], power(S[n], -1))
+        # u_i - k_layer,i k_PD (1 - ||S|| / Phi) S~_i / mu^c (section 18): a multiple of k_PD
+        expected[f"k_layer_{n}"] = ONE
         # the differentiator of order r - 1 + 1 (winged_cone.toml): L bounds y^(r + 1) (section 12)
         expected[f"L_{n}"] = per_time(f[n], winged_cone().design["differentiator_extra_order"])
         # y^(k+1) = y^(k) + ... + kappa h (y - y^) (section 12), p of (d/dt + a)^r p = 0 (section 15): per second

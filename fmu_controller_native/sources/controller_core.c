@@ -131,7 +131,7 @@ struct ctrl_core {
     /* design */
     int m, dim, sum_r, integrating, linear, has_range, has_rate, has_transform;
     int *r, *f_nodes, *mu_nodes, *centre_at_start, *centre_reference;
-    double *lambda, *k_f, *k_I, *k_lin, *lipschitz, *cmin, *cmax, *crate, *transform, *nominal_centre, *scale, *weights;
+    double *lambda, *k_f, *k_I, *k_lin, *k_layer, *lipschitz, *cmin, *cmax, *crate, *transform, *nominal_centre, *scale, *weights;
     int *weight_at;      /* per output, where its surface weights start in weights (r_i each) */
     int *measured_at;    /* per output, where its measurements start in the flat input (and in errors) */
     int *reference_at;
@@ -170,6 +170,11 @@ struct ctrl_core {
     double previous_excess;
     double protected_now;      /* the protected input x at the last input terms */
     double previous_protected; /* x at the last committed step (with previous_excess) */
+    int in_layer;              /* any(k_layer): the in-layer feedback of section 18 */
+    double layer_filter;       /* its low-pass time constant T [s] */
+    int has_layer_filtered;    /* 0 before the first committed step (Python's layer_filtered = None) */
+    double *layer_filtered;    /* S~ at the last committed step (m) */
+    double *layer_now;         /* S~ at the last law (m) */
     /* the input terms: errors (sum r), S, S_e, v, samples (m), g_f (N_f), g_mu (N_mu); law terms lS, lS_e, lv */
     double *errors, *S, *S_e, *v, *samples, *g_f, *g_mu, *lS, *lS_e, *lv, *z, *d, *measured;
     double S_norm, v_norm, lS_norm, lv_norm;
@@ -328,10 +333,10 @@ static int measured_orders(int r, int measurement) {
 int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
     static const char *const positive[] = {"k_pd", "b", "Delta", "Phi", "k_mu", "f_width", "mu_width"};
     static const char *const non_negative[] = {"sigma_v", "sigma_f", "sigma_mu", "delta_mu", "eps_mu",
-                                               "protection_lead", "layer_gain"};
+                                               "protection_lead", "layer_gain", "layer_filter"};
     const double positive_values[] = {p->k_pd, p->b, p->Delta, p->Phi, p->k_mu, p->f_width, p->mu_width};
     const double non_negative_values[] = {p->sigma_v, p->sigma_f, p->sigma_mu, p->delta_mu, p->eps_mu,
-                                          p->protection_lead, p->layer_gain};
+                                          p->protection_lead, p->layer_gain, p->layer_filter};
     /* the fields of real values in the record's order, for the first check (a non-finite value) */
     const struct { const char *name; const double *values; int count; } reals[] = {
         {"bandwidths", p->bandwidths, p->outputs}, {"k_pd", &p->k_pd, 0}, {"sigma_v", &p->sigma_v, 0},
@@ -344,6 +349,7 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
         {"command_rate", p->command_rate, p->outputs},
         {"command_transform", p->command_transform, p->outputs * p->outputs}, {"first_step", &p->first_step, 0},
         {"max_step", &p->max_step, 0}, {"k_I", p->k_I, p->outputs}, {"k_lin", p->k_lin, p->outputs},
+        {"k_layer", p->k_layer, p->outputs}, {"layer_filter", &p->layer_filter, 0},
         {"lipschitz", p->lipschitz, p->outputs},
         {"layer_gain", &p->layer_gain, 0},
         {"output_filter", p->output_filter, p->outputs}, {"output_lead", p->output_lead, p->outputs},
@@ -399,11 +405,12 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
                 REFUSE(" must hold %d values > 0", m);
             }
     }
-    for (j = 0; j < 2; j++) {
-        const double *values = j ? p->k_lin : p->k_I;
+    for (j = 0; j < 3; j++) {
+        static const char *const gains[] = {"k_I", "k_lin", "k_layer"};
+        const double *values = j == 2 ? p->k_layer : j ? p->k_lin : p->k_I;
         for (k = 0; values && k < m; k++)
             if (!(values[k] >= 0)) {
-                put(&w, "%s = ", j ? "k_lin" : "k_I");
+                put(&w, "%s = ", gains[j]);
                 put_reals(&w, values, m);
                 REFUSE(" must hold %d values >= 0", m);
             }
@@ -574,7 +581,7 @@ static void copy_reals(double *to, const double *from, int n, double otherwise) 
 void ctrl_free(ctrl_core *c) {
     if (!c) return;
     free(c->r); free(c->f_nodes); free(c->mu_nodes); free(c->centre_at_start); free(c->centre_reference);
-    free(c->lambda); free(c->k_f); free(c->k_I); free(c->k_lin); free(c->lipschitz); free(c->kappa); free(c->lead); free(c->filtered); free(c->blend_rate); free(c->blend); free(c->blended); free(c->blend_now);
+    free(c->lambda); free(c->k_f); free(c->k_I); free(c->k_lin); free(c->k_layer); free(c->layer_filtered); free(c->layer_now); free(c->lipschitz); free(c->kappa); free(c->lead); free(c->filtered); free(c->blend_rate); free(c->blend); free(c->blended); free(c->blend_now);
     free(c->raw); free(c->cmin); free(c->cmax);
     free(c->crate); free(c->transform); free(c->nominal_centre); free(c->scale); free(c->weights); free(c->weight_at);
     free(c->measured_at); free(c->reference_at); free(c->n_measured); free(c->f.centres); free(c->mu.centres);
@@ -681,6 +688,9 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->k_f = reals((size_t)m);
     c->k_I = reals((size_t)m);
     c->k_lin = reals((size_t)m);
+    c->k_layer = reals((size_t)m);
+    c->layer_filtered = reals((size_t)m);
+    c->layer_now = reals((size_t)m);
     c->lipschitz = reals((size_t)m);
     c->kappa = reals((size_t)m);
     c->lead = reals((size_t)m);
@@ -693,7 +703,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->nominal_centre = reals((size_t)dim);
     c->scale = reals((size_t)dim);
     c->weights = reals((size_t)sum_w);
-    if (!c->lambda || !c->k_f || !c->k_I || !c->k_lin || !c->lipschitz || !c->kappa || !c->lead || !c->blend_rate || !c->filtered || !c->cmin || !c->cmax
+    if (!c->lambda || !c->k_f || !c->k_I || !c->k_lin || !c->k_layer || !c->layer_filtered || !c->layer_now || !c->lipschitz || !c->kappa || !c->lead || !c->blend_rate || !c->filtered || !c->cmin || !c->cmax
         || !c->crate || !c->transform
         || !c->nominal_centre || !c->scale || !c->weights)
         goto out_of_memory;
@@ -701,6 +711,7 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     copy_reals(c->k_f, p->k_f, m, 0.0);
     copy_reals(c->k_I, p->k_I, m, 0.0);
     copy_reals(c->k_lin, p->k_lin, m, 0.0);
+    copy_reals(c->k_layer, p->k_layer, m, 0.0);
     copy_reals(c->lipschitz, p->lipschitz, m, 0.0);
     copy_reals(c->kappa, p->output_filter, m, 0.0);
     copy_reals(c->lead, p->output_lead, m, 0.0);
@@ -725,6 +736,10 @@ ctrl_core *ctrl_new(const ctrl_parameters *p, char *message, size_t size) {
     c->linear = 0;
     for (k = 0; k < m; k++)
         if (c->k_lin[k] != 0.0) c->linear = 1;  /* any(k_lin) */
+    c->in_layer = 0;
+    for (k = 0; k < m; k++)
+        if (c->k_layer[k] != 0.0) c->in_layer = 1;  /* any(k_layer) */
+    c->layer_filter = p->layer_filter;
     c->has_range = p->command_min != NULL;
     c->has_rate = p->command_rate != NULL;
     c->has_transform = p->command_transform != NULL;
@@ -1074,6 +1089,19 @@ int ctrl_law(ctrl_core *c) {
     for (k = 0; k < m; k++) c->u_law[k] = c->u_bar * (c->lS[k] / scale);
     if (c->linear)  /* control_law.linear_feedback: u_i - k_lin,i S_i / b (section 17) */
         for (k = 0; k < m; k++) c->u_law[k] = c->u_law[k] - c->k_lin[k] * c->lS[k] / c->b;
+    if (c->in_layer) {  /* AdaptiveSlidingController._layer_filtered, control_law.layer_feedback (section 18) */
+        if (!c->has_layer_filtered)
+            memcpy(c->layer_now, c->lS, sizeof(double) * (size_t)m);
+        else {
+            double a = c->last_step / (c->layer_filter + c->last_step);
+            for (k = 0; k < m; k++)
+                c->layer_now[k] = c->layer_filtered[k] + a * (c->lS[k] - c->layer_filtered[k]);
+        }
+        if (c->lS_norm < c->Phi) {
+            double weight = c->k_pd * (1.0 - c->lS_norm / c->Phi) / c->mu_c;
+            for (k = 0; k < m; k++) c->u_law[k] = c->u_law[k] - c->k_layer[k] * weight * c->layer_now[k];
+        }
+    }
     if (c->has_transform) {  /* u = T w, each row correctly rounded (reductions.matvec) */
         memcpy(c->w, c->u_law, sizeof(double) * (size_t)m);
         for (k = 0; k < m; k++) c->u_law[k] = dot(c->transform + (size_t)k * (size_t)m, c->w, m);
@@ -1187,6 +1215,10 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
     c->previous_excess = c->excess;
     c->previous_protected = c->protected_now;
     c->has_previous_excess = 1;
+    if (c->in_layer) {
+        memcpy(c->layer_filtered, c->layer_now, sizeof(double) * (size_t)m);
+        c->has_layer_filtered = 1;
+    }
     memcpy(c->previous, c->u, sizeof(double) * (size_t)m);
     for (j = 0; j < m; j++) c->previous_known[j] = 1;
     c->has_previous = 1;
@@ -1231,7 +1263,8 @@ int ctrl_advance(ctrl_core *c, double dt, int adapt) {
 /* layout: theta_f (m N_f), theta_mu (N_mu), sgn_h, centre (dim), previous: set, then per command (known,
  * value), last_step, integral (m), per output with a differentiator: started, z_0..z_n, mean innovation; when filtering:
  * started, y^ (sum r, per output at its measurements); when blending: elapsed, started, the coefficients
- * (sum r); when protecting: the previous excess's flag and value, the previous protected input */
+ * (sum r); when protecting: the previous excess's flag and value, the previous protected input; with the in-layer
+ * feedback: its flag and S~ (m) */
 size_t ctrl_state_size(const ctrl_core *c) {
     size_t size = (size_t)c->m * (size_t)c->f.size + (size_t)c->mu.size + 1 + (size_t)c->dim + 1
                   + 2 * (size_t)c->m + 1 + (size_t)c->m;
@@ -1241,6 +1274,7 @@ size_t ctrl_state_size(const ctrl_core *c) {
     if (c->filtering) size += 1 + (size_t)c->sum_r;
     if (c->blending) size += 2 + (size_t)c->sum_r;
     if (c->protected_input) size += 3;
+    if (c->in_layer) size += 1 + (size_t)c->m;
     return size;
 }
 
@@ -1279,6 +1313,10 @@ void ctrl_get_state(const ctrl_core *c, double *state) {
         state[at++] = (double)c->has_previous_excess;
         state[at++] = c->previous_excess;
         state[at++] = c->previous_protected;
+    }
+    if (c->in_layer) {
+        state[at++] = (double)c->has_layer_filtered;
+        for (k = 0; k < c->m; k++) state[at++] = c->layer_filtered[k];
     }
 }
 
@@ -1323,6 +1361,11 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
         snprintf(c->message, sizeof c->message, "state: protection flag %g must be 0 or 1", state[at]);
         return 1;
     }
+    at += c->protected_input ? 3 : 0;
+    if (c->in_layer && !is_flag(state[at])) {
+        snprintf(c->message, sizeof c->message, "state: in-layer filter flag %g must be 0 or 1", state[at]);
+        return 1;
+    }
     at = 0;
     memcpy(c->theta_f, state + at, sizeof(double) * n);
     at += n;
@@ -1357,6 +1400,10 @@ int ctrl_set_state(ctrl_core *c, const double *state) {
         c->has_previous_excess = state[at++] != 0.0;
         c->previous_excess = state[at++];
         c->previous_protected = state[at++];
+    }
+    if (c->in_layer) {
+        c->has_layer_filtered = state[at++] != 0.0;
+        for (j = 0; j < c->m; j++) c->layer_filtered[j] = state[at++];
     }
     c->terms_valid = c->signals_valid = 0;
     return 0;

@@ -48,6 +48,8 @@ typedef struct {
     double first_step, max_step;      /* [s] */
     const double *k_I;                /* m, or NULL */
     const double *k_lin;              /* m, or NULL: the linear feedback u_i - k_lin,i S_i / b [1/s] */
+    const double *k_layer;            /* m, or NULL: the in-layer feedback's gains, multiples of k_pd [1] */
+    double layer_filter;              /* the in-layer feedback's low-pass time constant [s]; 0: unfiltered */
     int measurement;                  /* 0: derivatives supplied; 1: estimated; 2: the highest estimated */
     const double *lipschitz;          /* m, or NULL */
     int differentiator_extra_order;   /* 0 or 1 */
