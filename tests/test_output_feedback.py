@@ -33,8 +33,9 @@ MEASURED = {
     "noisy": (0.03389, 0.01256, 0.001284, 0.004),
     # the report's row (make demo): noise and bias on V, h, h_dot, V_dot, h_ddot (fmu_plant.sensors)
     "navigation_grade": (0.05249, 0.04152, 0.02787, 0.004),
-    # the same suite, V'' and h''' estimated from V_dot and h_ddot (measurement = 2, Phi 30, k_I 2, layer_gain 12,000)
-    "navigation_measured": (0.2315, 0.1852, 0.04122, 0.047),
+    # the same suite, V'' and h''' estimated from V_dot and h_ddot (measurement = 2, Phi 30, k_I 2, layer_gain 12,000,
+    # the in-layer feedback of section 18)
+    "navigation_measured": (0.1812, 0.2450, 0.03165, 0.059),
 }
 
 

@@ -69,7 +69,14 @@ from .metrics import (
     throttle_holds,
     time_on_limits,
 )
-from .report import NAVIGATION_MEASUREMENT, OUTPUT_FEEDBACK, altitude_noise, controller_overrides, sensor_overrides
+from .report import (
+    NAVIGATION_MEASUREMENT,
+    OUTPUT_FEEDBACK,
+    altitude_noise,
+    controller_overrides,
+    navigation_measurement,
+    sensor_overrides,
+)
 from .scenario import Scenario, at_flight_condition
 
 SYSTEM = "build/HypersonicLoopAllNative.ssp"
@@ -183,9 +190,12 @@ def cases():
     paper = _items({})
     table = []
     navigation = sensor_overrides(NAVIGATION_GRADE)
-    mode, estimating = NAVIGATION_MEASUREMENT, controller_overrides(NAVIGATION_MEASUREMENT)
-    estimated = (f"V'' and h''' estimated (measurement = {mode['measurement']}, Phi {mode['Phi']:g} ft/s3, k_I "
-                 f"{mode['k_I'][0]:g} 1/s, layer_gain {mode['layer_gain']:,.0f} ft/s4)")
+
+    def estimated(mode):
+        return (f"V'' and h''' estimated (measurement = {mode['measurement']}, Phi {mode['Phi']:g} ft/s3, k_I "
+                f"{mode['k_I'][0]:g} 1/s, layer_gain {mode['layer_gain']:,.0f} ft/s4, k_layer "
+                f"{mode['k_layer'][0]:g} and {mode['k_layer'][1]:.3g})")
+
     trimmed, across = Scenario().plant, []  # across: the sensor cases at the other trimmed conditions
     for mach in MACHS:
         for altitude in ALTITUDES:
@@ -199,8 +209,9 @@ def cases():
                                   maneuver_start=start))
             if (mach, altitude) != (trimmed.trim_mach, trimmed.trim_altitude):  # the paper's: the sensor cases below
                 across.append(Case("sensors", f"{where}: the paper's, navigation grade", _items({**at, **navigation})))
-                across.append(Case("sensors", f"{where}: the paper's, navigation grade, {estimated}",
-                                   _items({**at, **navigation, **estimating})))
+                mode = navigation_measurement(mach, altitude)  # its in-layer gain set at the condition
+                across.append(Case("sensors", f"{where}: the paper's, navigation grade, {estimated(mode)}",
+                                   _items({**at, **navigation, **controller_overrides(mode)})))
     for step in (2.5e-4, 5e-4, 1e-3, 2e-3, 5e-3, 8e-3, 1e-2):
         for algorithm in ("gauss-seidel", "jacobi"):
             table.append(Case("host step", f"the paper's, {step * 1e3:g} ms, {algorithm}", paper,
@@ -210,8 +221,10 @@ def cases():
                       _items({"plant.V_noise": 0.5, "plant.h_noise": 2.0})))
     table.append(Case("sensors", "the paper's, navigation grade (V, h, h_dot, V_dot, h_ddot measured)",
                       _items(navigation)))
-    table.append(Case("sensors", f"the paper's, no noise, {estimated}", _items(estimating)))
-    table.append(Case("sensors", f"the paper's, navigation grade, {estimated}", _items({**navigation, **estimating})))
+    estimating = controller_overrides(NAVIGATION_MEASUREMENT)
+    table.append(Case("sensors", f"the paper's, no noise, {estimated(NAVIGATION_MEASUREMENT)}", _items(estimating)))
+    table.append(Case("sensors", f"the paper's, navigation grade, {estimated(NAVIGATION_MEASUREMENT)}",
+                      _items({**navigation, **estimating})))
     table += across
     for period, lag in SENSOR_TIMING:
         timed = replace(NAVIGATION_GRADE, sample_period=(period,) * len(CHANNELS), lag=(lag,) * len(CHANNELS))

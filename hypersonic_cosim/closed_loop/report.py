@@ -6,11 +6,14 @@ controller through the FMUs (from the results file) and, in the direct loop,
 the paper's law (the default's options off), the known-model baseline, the
 same law without adaptation, output feedback and sensor noise.
 """
+import math
 import sys
 from dataclasses import replace
 from pathlib import Path
 
 from hypersonic_cosim.fmu_controller.description import PER_OUTPUT, winged_cone
+from hypersonic_cosim.fmu_plant.atmosphere import DENSITY_SCALE_HEIGHT, speed_of_sound
+from hypersonic_cosim.fmu_plant.configuration import NOMINAL_ALTITUDE, NOMINAL_MACH
 from hypersonic_cosim.fmu_plant.sensors import CHANNELS, FIELDS, NAVIGATION_GRADE, Sensors
 from hypersonic_cosim.master.results import read_results
 
@@ -27,12 +30,33 @@ PAPERS_LAW = {"k_I": (0.0, 0.0), "k_lin": (0.0, 0.0), "Phi": 10.0, "output_filte
 #: below the differentiators' bandwidth (layer_gain: what removes the mode's instability); no linear feedback on
 #: S (section 17: it passes the estimates' noise to the elevator at every size of S)
 OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (2.0, 2.0), "k_lin": (0.0, 0.0), "Phi": 30.0, "layer_gain": 25000.0}
-#: The navigation measurement mode (section 12): V, V', h, h', h'' measured, V'' and h''' estimated by Levant
-#: differentiators of V' and h''; the boundary layer kept below their bandwidth (layer_gain: as wide as the
-#: estimates' noise asks, narrow without it) and the stronger integral term that takes up the layer's offset; no
-#: linear feedback on S (as OUTPUT_FEEDBACK)
-NAVIGATION_MEASUREMENT = {"measurement": 2, "Phi": 30.0, "k_I": (2.0, 2.0), "k_lin": (0.0, 0.0),
-                          "layer_gain": 12000.0}
+#: The in-layer feedback's gains (multiples of k_PD) of the navigation measurement mode where they were measured,
+#: at Mach 10 / 110,000 ft (section 18)
+NAVIGATION_LAYER_GAINS = (4.0, 4.0)
+NAVIGATION_LAYER_CONDITION = (10.0, 110000.0)  #: (Mach, ft)
+
+
+def dynamic_pressure_ratio(mach, altitude, reference):
+    """qbar(mach, altitude) / qbar(reference), reference = (Mach, ft), in the plant model's atmosphere (its
+    density exp(-h / H), its speed of sound's fit): what section 18's schedule is set by, per flight condition."""
+    speed, speed_ref = mach * speed_of_sound(altitude), reference[0] * speed_of_sound(reference[1])
+    return math.exp(-(altitude - reference[1]) / DENSITY_SCALE_HEIGHT) * (speed / speed_ref) ** 2
+
+
+def navigation_measurement(mach=NOMINAL_MACH, altitude=NOMINAL_ALTITUDE):
+    """The navigation measurement mode's settings at (``mach``, ``altitude`` [ft]) (section 12): V, V', h, h', h''
+    measured, V'' and h''' estimated by Levant differentiators of V' and h''; the boundary layer kept below their
+    bandwidth (layer_gain: as wide as the estimates' noise asks, narrow without it) and the stronger integral
+    term that takes up the layer's offset; no linear feedback on S (as OUTPUT_FEEDBACK) but the in-layer feedback
+    of section 18, the altitude's gain set by qbar^-2 (the elevator's gain B_22 goes as qbar^2)."""
+    ratio = dynamic_pressure_ratio(mach, altitude, NAVIGATION_LAYER_CONDITION)
+    k_V, k_h = NAVIGATION_LAYER_GAINS
+    return {"measurement": 2, "Phi": 30.0, "k_I": (2.0, 2.0), "k_lin": (0.0, 0.0), "layer_gain": 12000.0,
+            "k_layer": (k_V, k_h / ratio ** 2)}
+
+
+#: The navigation measurement mode at the paper's flight condition
+NAVIGATION_MEASUREMENT = navigation_measurement()
 #: Sensor noise the README reports: standard deviations per 1 ms sample (section 12)
 SENSOR_NOISE = Sensors(noise=(0.05, 0.1, 0.0, 0.0, 0.0), seed=1)
 
