@@ -207,6 +207,11 @@ def cases():
                 overrides = {**at, **{f"reference.{k}": v for k, v in reference.items()}}
                 table.append(Case("maneuver", f"{where}: {name}", _items(overrides), windows, stop,
                                   maneuver_start=start))
+            for name, (reference, windows, stop, start) in maneuvers().items():  # the same, the sensors on
+                if reference:  # the paper's maneuver (no overrides) with them: the sensor cases below
+                    overrides = {**at, **navigation, **{f"reference.{k}": v for k, v in reference.items()}}
+                    table.append(Case("maneuver", f"{where}: {name}, navigation grade", _items(overrides), windows,
+                                      stop, maneuver_start=start))
             if (mach, altitude) != (trimmed.trim_mach, trimmed.trim_altitude):  # the paper's: the sensor cases below
                 across.append(Case("sensors", f"{where}: the paper's, navigation grade", _items({**at, **navigation})))
                 mode = navigation_measurement(mach, altitude)  # its in-layer gain set at the condition
@@ -412,7 +417,9 @@ def page(results, system, command):
         "2 %: regenerate the page with the same command after a change of the controller or of a case.", "",
         f"Every case runs through the master on `{Path(system).name}` (the native FMUs). The maneuvers",
         "fly from every flight condition of the envelope grid that trims (Mach 10 at 120,000 ft does not), the",
-        "plant's trim and the reference's V_0, h_0 moved there, the controller unchanged. A step maneuver",
+        "plant's trim and the reference's V_0, h_0 moved there, the controller unchanged; each again with the",
+        "navigation-grade sensors (\"navigation grade\"; the paper's maneuver with them: the sensor cases). A",
+        "step maneuver",
         f"starts at {STEP_TIME:g} s and is judged from 10 s (V) and 15 s (h) after its command is within 1 % of",
         "the step, or after the throttle last left a limit (0 or full thrust) it sat on from the step on",
         "(\"throttle held until\"), whichever is later: a thrust the vehicle cannot give holds the throttle, the",
