@@ -35,7 +35,7 @@ MEASURED = {
     "navigation_grade": (0.05249, 0.04152, 0.02787, 0.004),
     # the same suite, V'' and h''' estimated from V_dot and h_ddot (measurement = 2, Phi 30, k_I 2, layer_gain 12,000,
     # the in-layer feedback of section 18)
-    "navigation_measured": (0.1812, 0.2450, 0.03165, 0.059),
+    "navigation_measured": (0.1817, 0.1985, 0.03471, 0.059),
 }
 
 

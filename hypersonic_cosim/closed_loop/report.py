@@ -34,6 +34,9 @@ OUTPUT_FEEDBACK = {"measurement": 1, "k_I": (2.0, 2.0), "k_lin": (0.0, 0.0), "Ph
 #: at Mach 10 / 110,000 ft (section 18)
 NAVIGATION_LAYER_GAINS = (4.0, 4.0)
 NAVIGATION_LAYER_CONDITION = (10.0, 110000.0)  #: (Mach, ft)
+#: the altitude's gain goes as (qbar_ref / qbar)^this: measured (section 18; B_22 itself goes as qbar^2, and 2
+#: flies the paper's maneuver as well but fewer of the field's other maneuvers)
+NAVIGATION_LAYER_EXPONENT = 1.0
 
 
 def dynamic_pressure_ratio(mach, altitude, reference):
@@ -48,11 +51,11 @@ def navigation_measurement(mach=NOMINAL_MACH, altitude=NOMINAL_ALTITUDE):
     measured, V'' and h''' estimated by Levant differentiators of V' and h''; the boundary layer kept below their
     bandwidth (layer_gain: as wide as the estimates' noise asks, narrow without it) and the stronger integral
     term that takes up the layer's offset; no linear feedback on S (as OUTPUT_FEEDBACK) but the in-layer feedback
-    of section 18, the altitude's gain set by qbar^-2 (the elevator's gain B_22 goes as qbar^2)."""
+    of section 18, the altitude's gain scheduled on the dynamic pressure (NAVIGATION_LAYER_EXPONENT)."""
     ratio = dynamic_pressure_ratio(mach, altitude, NAVIGATION_LAYER_CONDITION)
     k_V, k_h = NAVIGATION_LAYER_GAINS
     return {"measurement": 2, "Phi": 30.0, "k_I": (2.0, 2.0), "k_lin": (0.0, 0.0), "layer_gain": 12000.0,
-            "k_layer": (k_V, k_h / ratio ** 2)}
+            "k_layer": (k_V, k_h / ratio ** NAVIGATION_LAYER_EXPONENT)}
 
 
 #: The navigation measurement mode at the paper's flight condition
