@@ -203,15 +203,13 @@ def cases():
             if at is None:  # Mach 10 at 120,000 ft: no equilibrium
                 continue
             where = f"Mach {mach:g}, {altitude:,.0f} ft"
-            for name, (reference, windows, stop, start) in maneuvers().items():
-                overrides = {**at, **{f"reference.{k}": v for k, v in reference.items()}}
-                table.append(Case("maneuver", f"{where}: {name}", _items(overrides), windows, stop,
-                                  maneuver_start=start))
-            for name, (reference, windows, stop, start) in maneuvers().items():  # the same, the sensors on
-                if reference:  # the paper's maneuver (no overrides) with them: the sensor cases below
-                    overrides = {**at, **navigation, **{f"reference.{k}": v for k, v in reference.items()}}
-                    table.append(Case("maneuver", f"{where}: {name}, navigation grade", _items(overrides), windows,
-                                      stop, maneuver_start=start))
+            for suffix, sensors in (("", {}), (", navigation grade", navigation)):  # noise-free, then the sensors'
+                for name, (reference, windows, stop, start) in maneuvers().items():
+                    if sensors and not reference:  # the paper's maneuver with the sensors: the sensor cases below
+                        continue
+                    overrides = {**at, **sensors, **{f"reference.{k}": v for k, v in reference.items()}}
+                    table.append(Case("maneuver", f"{where}: {name}{suffix}", _items(overrides), windows, stop,
+                                      maneuver_start=start))
             if (mach, altitude) != (trimmed.trim_mach, trimmed.trim_altitude):  # the paper's: the sensor cases below
                 across.append(Case("sensors", f"{where}: the paper's, navigation grade", _items({**at, **navigation})))
                 mode = navigation_measurement(mach, altitude)  # its in-layer gain set at the condition

@@ -12,7 +12,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from hypersonic_cosim.fmu_controller.description import PER_OUTPUT, winged_cone
-from hypersonic_cosim.fmu_plant.atmosphere import DENSITY_SCALE_HEIGHT, speed_of_sound
+from hypersonic_cosim.fmu_plant.atmosphere import density, speed_of_sound
 from hypersonic_cosim.fmu_plant.configuration import NOMINAL_ALTITUDE, NOMINAL_MACH
 from hypersonic_cosim.fmu_plant.sensors import CHANNELS, FIELDS, NAVIGATION_GRADE, Sensors
 from hypersonic_cosim.master.results import read_results
@@ -40,10 +40,11 @@ NAVIGATION_LAYER_EXPONENT = 1.0
 
 
 def dynamic_pressure_ratio(mach, altitude, reference):
-    """qbar(mach, altitude) / qbar(reference), reference = (Mach, ft), in the plant model's atmosphere (its
-    density exp(-h / H), its speed of sound's fit): what section 18's schedule is set by, per flight condition."""
-    speed, speed_ref = mach * speed_of_sound(altitude), reference[0] * speed_of_sound(reference[1])
-    return math.exp(-(altitude - reference[1]) / DENSITY_SCALE_HEIGHT) * (speed / speed_ref) ** 2
+    """qbar(mach, altitude) / qbar(reference), reference = (Mach, ft), in the plant model's atmosphere: what
+    section 18's schedule is set by, per flight condition."""
+    def qbar(mach, altitude):  # [lbf/ft^2]
+        return 0.5 * density(altitude, math) * (mach * speed_of_sound(altitude)) ** 2
+    return qbar(mach, altitude) / qbar(*reference)
 
 
 def navigation_measurement(mach=NOMINAL_MACH, altitude=NOMINAL_ALTITUDE):
