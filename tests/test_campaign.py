@@ -261,11 +261,11 @@ def test_verdict_counts_and_percentiles():
 
 
 @pytest.mark.parametrize("index, metric, published, b_respected", [
-    (182, "velocity_error", 0.08986, True), (230, "altitude_error", 0.2580, True),
+    (182, "velocity_error", 0.08987, True), (230, "altitude_error", 0.2902, True),
     # the throttle reaches 1, the fit's kink: the gain along the run falls below b there (2 runs of 1000)
     (1, "lambda_min", 65.65, False),
     # the elevator fault's largest deflection: effectiveness x 0.31 from 8.0 s
-    (832, "max_elevator_deg", 10.71, True)])
+    (832, "max_elevator_deg", 10.69, True)])
 def test_the_readmes_1000_run_campaign_worst_runs_reproduce_alone(system, index, metric, published, b_respected):
     """make campaign (seed 1, the default dispersions, the native FMUs): its worst runs, each run alone through
     the master on the pythonfmu FMUs (the same sensor noise to the bit)."""

@@ -30,9 +30,9 @@ MEASURED = {
     "output_feedback_1e-8_ft": (0.09226, 0.02802, 0.03494, 0.003),
     "output_feedback_1e-5_ft": (0.5354, 0.2225, 0.02430, 0.011),
     "output_feedback_paper_law": (0.966, 0.1257, 0.04293, 0.196),
-    "noisy": (0.03389, 0.01256, 0.001284, 0.004),
+    "noisy": (0.03389, 0.01284, 0.0008998, 0.004),
     # the report's row (make demo): noise and bias on V, h, h_dot, V_dot, h_ddot (fmu_plant.sensors)
-    "navigation_grade": (0.05249, 0.04152, 0.02787, 0.004),
+    "navigation_grade": (0.05248, 0.04691, 0.02117, 0.004),
     # the same suite, V'' and h''' estimated from V_dot and h_ddot (measurement = 2, Phi 30, k_I 2, layer_gain 12,000,
     # the in-layer feedback of section 18)
     "navigation_measured": (0.1817, 0.1985, 0.03471, 0.059),

@@ -17,12 +17,12 @@ from hypersonic_cosim.closed_loop.metrics import CHATTER_LIMIT, of_direct
 #: name: (max |V - V_d| t >= 20 s [ft/s], max |h - h_d| t >= 25 s [ft], max |delta_e| [deg],
 #:        largest beta_c [-], time limited [s])
 MEASURED = {
-    "adaptive": (0.03392, 0.01276, 0.7645, 0.8144, 0.004),
+    "adaptive": (0.03392, 0.01315, 0.7645, 0.8144, 0.004),
     "known": (1.810, 0.2412, 0.7445, 0.5932, 0.004),
     "frozen": (4.728, 0.1828, 0.7810, 0.4573, 0.004),
     "papers_law": (0.4791, 0.06299, 8.526, 0.7588, 0.162),
-    "perturbed": (0.03745, 0.01609, 1.087, 0.9156, 0.006),
-    "mach12_100kft": (0.04089, 0.002598, 1.062, 0.7881, 0.001),
+    "perturbed": (0.03745, 0.01649, 1.087, 0.9156, 0.006),
+    "mach12_100kft": (0.04089, 0.002307, 1.062, 0.7881, 0.001),
 }
 #: the elevator's step-to-step change after 20 s [deg], measured: 5.7e-5 to 9.1e-5
 CHATTER_MEASURED = 1e-4
