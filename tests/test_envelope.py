@@ -55,9 +55,9 @@ STEP_TABLE = {
     (1e-2, "gauss-seidel", False): (0.0667, 0.0337, 0.763),
     (1e-2, "jacobi", False): (0.0664, 0.0337, 0.761),
     # the paper's law (the default's options off)
-    (5e-4, "jacobi", True): (0.4792, 0.06301, 8.593),
+    (5e-4, "jacobi", True): (0.4791, 0.06298, 8.552),
     (5e-3, "gauss-seidel", True): (0.4773, 0.06276, 8.702),
-    (5e-3, "jacobi", True): (0.4776, 0.06279, 9.330),
+    (5e-3, "jacobi", True): (0.4756, 0.06253, 9.326),
     (1e-2, "gauss-seidel", True): (0.959, 0.126, 9.27),
     (1e-2, "jacobi", True): (0.951, 0.125, 11.70),
 }
