@@ -55,8 +55,8 @@ def navigation_measurement(mach=NOMINAL_MACH, altitude=NOMINAL_ALTITUDE):
     of section 18, the altitude's gain scheduled on the dynamic pressure (NAVIGATION_LAYER_EXPONENT)."""
     ratio = dynamic_pressure_ratio(mach, altitude, NAVIGATION_LAYER_CONDITION)
     k_V, k_h = NAVIGATION_LAYER_GAINS
-    # the filters' crossover of 0.3 1/s on h too (the default's 0.2 is for its own noise; section 12: here
-    # 0.2 leaves 0.233 to 0.325 ft for 0.186 to 0.303 and no less chatter)
+    # h's filter keeps the crossover of 0.3 1/s: the default's 0.2 trades altitude error for the elevator's step,
+    # and here it left 0.233 to 0.325 ft for 0.186 to 0.303 with no smaller step (section 12)
     return {"measurement": 2, "Phi": 30.0, "k_I": (2.0, 2.0), "k_lin": (0.0, 0.0), "layer_gain": 12000.0,
             "k_layer": (k_V, k_h / ratio ** NAVIGATION_LAYER_EXPONENT), "output_filter": (0.3, 0.3)}
 
