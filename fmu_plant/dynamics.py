@@ -18,12 +18,18 @@ STATE_NAMES = ("V", "gamma", "h", "alpha", "q", "beta", "beta_dot")
 INPUT_NAMES = ("beta_c", "delta_e")
 
 
+def dynamic_pressure(V, h, density_factor=1.0, ops=scalar_ops):
+    """qbar = rho(h) V^2 / 2 [lbf/ft^2] at speed ``V`` [ft/s] and altitude ``h`` [ft], the density scaled by
+    ``density_factor``."""
+    return 0.5 * (density_factor * density(h, ops)) * V**2
+
+
 def forces(x, u, p, ops=scalar_ops):
     """Lift, drag, thrust [lbf], pitching moment [lbf ft], Mach [-], dynamic pressure [lbf/ft^2]."""
     V, gamma, h, alpha, q, beta, beta_dot = x
     beta_c, delta_e = u
     mach = V / speed_of_sound(h)
-    qbar = 0.5 * (p.density_factor * density(h, ops)) * V**2
+    qbar = dynamic_pressure(V, h, p.density_factor, ops)
     c_l, c_d, c_t, c_m_alpha, c_m_q_rate, c_m_delta = COEFFICIENT_SETS[p.coefficient_set](
         alpha, mach, beta, delta_e, p.elevator_effectiveness, ops)
     qs = qbar * p.reference_area

@@ -407,7 +407,8 @@ int ctrl_check(const ctrl_parameters *p, char *message, size_t size) {
     }
     for (j = 0; j < 3; j++) {
         static const char *const gains[] = {"k_I", "k_lin", "k_layer"};
-        const double *values = j == 2 ? p->k_layer : j ? p->k_lin : p->k_I;
+        const double *const all[] = {p->k_I, p->k_lin, p->k_layer};
+        const double *values = all[j];
         for (k = 0; values && k < m; k++)
             if (!(values[k] >= 0)) {
                 put(&w, "%s = ", gains[j]);

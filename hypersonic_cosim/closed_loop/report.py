@@ -6,14 +6,14 @@ controller through the FMUs (from the results file) and, in the direct loop,
 the paper's law (the default's options off), the known-model baseline, the
 same law without adaptation, output feedback and sensor noise.
 """
-import math
 import sys
 from dataclasses import replace
 from pathlib import Path
 
 from hypersonic_cosim.fmu_controller.description import PER_OUTPUT, winged_cone
-from hypersonic_cosim.fmu_plant.atmosphere import density, speed_of_sound
+from hypersonic_cosim.fmu_plant.atmosphere import speed_of_sound
 from hypersonic_cosim.fmu_plant.configuration import NOMINAL_ALTITUDE, NOMINAL_MACH
+from hypersonic_cosim.fmu_plant.dynamics import dynamic_pressure
 from hypersonic_cosim.fmu_plant.sensors import CHANNELS, FIELDS, NAVIGATION_GRADE, Sensors
 from hypersonic_cosim.master.results import read_results
 
@@ -43,7 +43,7 @@ def dynamic_pressure_ratio(mach, altitude, reference):
     """qbar(mach, altitude) / qbar(reference), reference = (Mach, ft), in the plant model's atmosphere: what
     section 18's schedule is set by, per flight condition."""
     def qbar(mach, altitude):  # [lbf/ft^2]
-        return 0.5 * density(altitude, math) * (mach * speed_of_sound(altitude)) ** 2
+        return dynamic_pressure(mach * speed_of_sound(altitude), altitude)
     return qbar(mach, altitude) / qbar(*reference)
 
 
